@@ -131,3 +131,61 @@ def test_integrator_functions_blocks():
     assert np.all(J["jac_ode_t"].full() == 0.0)
     dyn = _model("mahogany_reference", with_terms(PRESETS["default"], inflow="dynamic"), 9)
     assert dyn.integrator_functions() is None
+
+
+def _fade_band_point(model, rng, lam_target):
+    """A random state whose spin puts the tip-speed ratio lambda = |Omega| R_d / |U| of the
+    BEM fade at ``lam_target`` (dynamics.induction): the fade's switch, where it changes fastest,
+    which the random states of :func:`_point` (spins ~40 rad/s) mostly pass over."""
+    from scipy.optimize import brentq
+
+    from dynamics.induction import U_EPS
+    from dynamics.rigid_body import quat_to_rotation
+    from dynamics.strip_terms import BODY_FIELDS
+
+    x, z, p = _point(model, rng)
+    R = np.array(quat_to_rotation(tuple(x[3:7])), float)
+    n_up = R[2]  # R^T e_Z
+    v_air = x[7:10] - R.T @ np.array([p[model.param_index("wind[0]")],
+                                      p[model.param_index("wind[1]")], 0.0])
+    om_perp = x[10:13] - np.dot(x[10:13], n_up) * n_up
+
+    def lam(Omega):  # lambda of the body layer at spin Omega about n_up (plus a wobble)
+        x[10:13] = 0.1 * om_perp + Omega * n_up
+        b = np.array(model.body_layer(v_air, x[10:13], n_up, p)[1]).ravel()
+        k = {nm: b[i] for i, nm in enumerate(BODY_FIELDS)}
+        return abs(k["Omega"]) * k["R_d"] / np.hypot(k["U"], U_EPS)
+
+    s = np.sign(lam_target)
+    om = brentq(lambda om: lam(s * om) - abs(lam_target), 1e-3, 1e4, xtol=1e-12, rtol=1e-13)
+    return x, z, p, lam(s * om)
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_compact_jacobian_equals_the_ad_jacobian_for_every_preset(preset):
+    # the chain-rule Jacobian of the compact graph (the one compiled for IDAS and the
+    # Gauss-Newton sensitivities) against CasADi's AD Jacobian of the inlined SX residual, both
+    # as (x, z, p) and as the (x, z, pg) form IDAS integrates, at random states and at states on
+    # the tip-speed-ratio fade's switch (lambda / lambda_0 = 0.7 .. 1.4: the fade from 0.005 to
+    # 0.995 with the power 16) and at a spin of the opposite sign
+    model = _model("mahogany_reference", preset, panels=7)
+    c = model.compact_functions()
+    assert c is not None  # every preset has uniform wind and a compact graph
+    jac_sx = model.jacobian_functions()
+    rng = np.random.default_rng(17)
+    lam0 = model.p0[model.param_index("physics.disc_fade_tsr")]
+    pts = [_point(model, rng) for _ in range(3)]
+    lams = []
+    for r in (0.7, 0.9, 1.0, 1.1, 1.4, -1.0):
+        x, z, p, lam = _fade_band_point(model, rng, r * lam0)
+        pts.append((x, z, p))
+        lams.append(lam / lam0)
+    # the band is really sampled (lambda is computed from the body layer, not assumed)
+    assert np.allclose(lams, np.abs([0.7, 0.9, 1.0, 1.1, 1.4, -1.0]), rtol=1e-6)
+    for x, z, p in pts:
+        J = jac_sx(x, z, p).full()
+        pg = model.extended_params(p)
+        row = np.maximum(np.abs(J).max(axis=1, keepdims=True), 1e-300)
+        for Jc in (c["jac"](x, z, p).full(), c["jac_g"](x, z, pg).full()):
+            # row-wise relative: rows carry different units (m/s^2, rad/s^2, m^2/s^2)
+            assert np.all(np.abs(Jc - J) <= 1e-10 * row), preset

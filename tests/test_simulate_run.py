@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from dynamics.model import SamaraModel
+from dynamics.model import SL_OMEGA, SamaraModel
 from dynamics.seed import load_seed
 from eqsolve.simulate import MIN_MEAN_STEP_S, simulate
 
@@ -69,25 +69,36 @@ def test_runaway_fails_early_in_one_line():
 
 
 @pytest.mark.slow  # a real gcc compile (a few s at any panel count; more on a busy machine)
-@pytest.mark.xfail(strict=False, reason=(
-    "0.4.0, open: with the vanishing BEM regularisations (fade lambda^16) the compiled compact "
-    "DAE ends 3557 tolerance units from the tight reference against the plain SX run's 537 "
-    "(7 panels, tilted release, 1 s); with default_0.2's forms 1471 against 1241. Suspect: the "
-    "compact chain-rule Jacobian near the fade's switch at release; the residuals agree exactly"))
-def test_compiled_dae_integrates_the_same_numbers(tmp_path, monkeypatch):
-    # generated C of the compact graph (the mapped strip kernel, its Jacobian by the chain rule:
-    # equal to the SX one to ~1e-15, tests/test_strip_kernel.py), the same IDAS; not bit for
-    # bit the SX Jacobian, so the step sequence may differ: the two runs must agree within the
-    # integrator's own error, measured against a tight reference.  The compile is cached on
-    # disk, so a second simulator (another grid) loads it
+@pytest.mark.parametrize("physics", ["default", "default_0.2"])
+def test_compiled_dae_integrates_the_same_numbers(tmp_path, monkeypatch, physics):
+    # generated C of the compact graph (the mapped strip kernel, its Jacobian by the chain rule),
+    # the same IDAS.  Its residual is the SX one bit for bit and its Jacobian the AD one to
+    # ~1e-15 (tests/test_strip_kernel.py), but the sparse linear solves round differently: the
+    # two runs part at 1e-16 after the first step and then at the first step-size or order
+    # decision that flips, each with its own local errors.  On this tumbling release (the spin
+    # reverses at ~0.27 s) the local errors are amplified: the global error of an rtol 1e-6 run
+    # is a draw spread over ~100-5000 tolerance units by starts 1e-12 rad/s apart (which move
+    # the tight reference by < 0.1 unit), for either DAE; a single pair of runs compares two
+    # draws (0.4.0's xfail: compiled 3557 against plain 537).  So the errors against a tight
+    # reference are compared as medians over such starts: measured 0.84-1.25 apart
+    # (15 starts, six spacings of the starts, both physics); a compiled DAE that integrated
+    # another model, parameters or tolerances moves them by far more than a factor 2.  The
+    # compile is cached on disk, so a second simulator (another grid) loads it
     monkeypatch.setenv("SAMARA_CACHE", str(tmp_path))
-    mdl = SamaraModel(dataclasses.replace(load_seed("mahogany_reference"), panels=7), "default")
-    plain = simulate(mdl, 1.0, release=TILTED)
-    comp = simulate(mdl, 1.0, release=TILTED, codegen=True)
-    assert comp.success and comp.stats["compile_time_s"] > 0
-    assert list(tmp_path.glob("samara_dae_*.so"))
+    mdl = SamaraModel(dataclasses.replace(load_seed("mahogany_reference"), panels=7), physics)
     tight = simulate(mdl, 1.0, release=TILTED, rtol=1e-10, atol=1e-12)
-    own = _tol_units(tight.x, plain.x, 1e-6, 1e-8)
-    assert _tol_units(plain.x, comp.x, 1e-6, 1e-8) <= max(2.0 * own, 1.0)
+    own, comp = [], []
+    for k in range(-7, 8):
+        x0 = tight.x[0].copy()
+        x0[SL_OMEGA.stop - 1] += 1e-12 * k
+        plain = simulate(mdl, 1.0, x0=x0)
+        compiled = simulate(mdl, 1.0, x0=x0, codegen=True)
+        assert plain.success and compiled.success and compiled.stats["codegen"]
+        own.append(_tol_units(tight.x, plain.x, 1e-6, 1e-8))
+        comp.append(_tol_units(tight.x, compiled.x, 1e-6, 1e-8))
+    assert compiled.stats["compile_time_s"] > 0
+    assert list(tmp_path.glob("samara_dae_*.so"))
+    ratio = float(np.median(comp) / np.median(own))
+    assert 0.5 <= ratio <= 2.0, (np.median(comp), np.median(own))
     again = simulate(mdl, 0.5, release=TILTED, codegen=True, t_out=0.01)  # another grid
     assert again.success

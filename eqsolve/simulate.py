@@ -499,27 +499,43 @@ def diagnose_induction_fold(model: SamaraModel, sim: Simulator, x, z, p, dt,
     the followed root no longer exists, the induced velocity would have to jump, and an index-1
     DAE cannot be integrated through it (IDAS's corrector fails at ever smaller steps).  This
     happens near hover (axial inflow U -> 0 with the seed spinning, e.g. a flat release with
-    spin), at the strip nearest the spin axis.  The check re-integrates the last output interval
-    in 50 steps, takes the last state reached and scans every strip's residual over
-    z_k +- max(|z_k|, 0.02 m/s); a second root within that band is reported.  Returns a sentence
-    or None (no fold found: another cause).
+    spin), at a strip near the spin axis.  What bends the balance there is the section's stall:
+    the momentum side U^2 C_T rises with w (:mod:`dynamics.induction`), and so does the
+    blade-element side where the strip works past the angle of maximum lift, where a larger
+    induced velocity (a smaller angle of attack) *raises* the lift and the thrust; the balance of
+    such a strip is not monotone in w and can have three roots, two of which merge.
+
+    The check re-integrates the last output interval in 50 steps and the step that fails again in
+    10 times finer steps, three times over (to ~0.1 us of the failure: the fold is approached
+    as the square root of the distance, so the last state before a coarse step that fails can
+    still be far from it), takes the last state reached and scans every strip's residual over
+    z_k +- max(|z_k|, 0.02 m/s); a second root within that band, or a slope d(res_k)/dz_k at
+    the root below 0.1 of the strips' median, is reported, with the strip's angle of attack and
+    whether its thrust grows with w there (the stall, named).  Returns a sentence or None (no
+    fold found: another cause).
     """
     if model.dae_dynamic_inflow is not None or model.n == 0:
         return None
-    n_sub = 50
-    try:
-        fine = Simulator(model, sim.rtol, sim.atol, dt / n_sub, n_sub)
-    except RuntimeError:
-        return None
     xs, zs, t_sub = np.asarray(x, float), np.asarray(z, float), 0.0
-    for _k in range(n_sub):
+    h, n_steps = dt / 50, 50
+    for _level in range(4):  # steps of dt/50, dt/500, dt/5000, dt/50000
         try:
-            X1, Z1 = fine.integrate(1, xs, zs, p)
+            fine = Simulator(model, sim.rtol, sim.atol, h, 1)
         except RuntimeError:
             break
-        if not (np.all(np.isfinite(X1)) and np.all(np.isfinite(Z1))):
+        failed = False
+        for _k in range(n_steps):
+            try:
+                X1, Z1 = fine.integrate(1, xs, zs, p)
+            except RuntimeError:
+                failed = True
+                break
+            if not (np.all(np.isfinite(X1)) and np.all(np.isfinite(Z1))):
+                break
+            xs, zs, t_sub = X1[0], Z1[0], t_sub + h
+        if not failed:
             break
-        xs, zs, t_sub = X1[0], Z1[0], t_sub + dt / n_sub
+        h, n_steps = h / 10, 10
     band = np.maximum(np.abs(zs), 0.02)
     grid = np.linspace(-1.0, 1.0, 801)
     res = np.array([np.array(model.alg(xs, zs + g * band, p)).ravel() for g in grid])  # (801, N)
@@ -553,9 +569,29 @@ def diagnose_induction_fold(model: SamaraModel, sim: Simulator, x, z, p, dt,
             f"{ratio[k]:.2g} of the other strips' median")
     return (f"the quasi-steady induction balance of strip {k + 1}/{model.n} (y1 = "
             f"{1e3 * y_k:.1f} mm) folds at t = {t0 + t_sub:.3g} s (axial inflow {U:.3g} m/s, spin "
-            f"{spin:.3g} rad/s: near hover): {what}; the induced velocity would have to jump, "
-            f"which an index-1 DAE cannot do.  Dynamic inflow (--inflow dynamic) integrates it "
-            f"as a state and passes through")
+            f"{spin:.3g} rad/s: near hover): {what}{_stall_text(model, xs, zs, p, k)}; the "
+            f"induced velocity would have to jump, which an index-1 DAE cannot do.  Dynamic "
+            f"inflow (--inflow dynamic) integrates it as a state and passes through")
+
+
+def _stall_text(model, x, z, p, k) -> str:
+    """Why strip k's balance bends (for :func:`diagnose_induction_fold`): its angle of attack
+    and, when its section thrust grows with its induced velocity, the stall that makes it."""
+    dw = 1e-4 * max(abs(float(z[k])), 1e-2)
+    out = []
+    for s in (-1.0, 1.0):
+        zz = np.array(z, float)
+        zz[k] += s * dw
+        _, _, alpha, cl, _, thrust = model.loads(x, zz, p)
+        out.append((float(alpha[k]), float(cl[k]), float(thrust[k])))
+    (a0, c0, t0), (a1, c1, t1) = out
+    alpha = 0.5 * (a0 + a1)
+    if not (t1 > t0 and a1 != a0 and (c1 - c0) / (a1 - a0) < 0.0):
+        return f" (angle of attack {alpha:.3g} deg)"
+    return (f"; its section works past the angle of maximum lift (angle of attack {alpha:.3g} "
+            f"deg, lift slope {(c1 - c0) / (a1 - a0) * 180 / math.pi:.2g} per rad), so its "
+            f"thrust grows with its induced velocity and the balance has more than one root "
+            f"(stall)")
 
 
 @single_threaded

@@ -52,8 +52,12 @@ Prandtl's tip loss for B = 1 blade: F = (2/pi) acos(exp(-(B/2)(R_d - r)/(r sin p
 the inflow angle of the *undisturbed* flow, sin phi = U / sqrt(U^2 + (Omega r)^2) (WT_PERF uses the
 induced inflow angle; with it F depends on w and the balance of a strip near the spin axis becomes
 non-monotone near a = 1, so that the strip's induction jumps between roots; with the free-stream
-angle the momentum side is strictly increasing in w and each strip has one root).  A smooth
-positive distance replaces R_d - r.
+angle the momentum side is strictly increasing in w).  That makes the root unique only while the
+blade side falls with w: past a section's angle of maximum lift a larger w (a smaller angle of
+attack) raises the lift and the thrust, and the strip's balance can have three roots.  The
+reference seed's quasi-steady flat spinning release meets such a fold at a strip near the spin axis
+working at 9.6 deg, past the flat plate's 8.5 deg (``eqsolve.simulate.diagnose_induction_fold``
+names it; ``tests/test_spinning_release.py``).  A smooth positive distance replaces R_d - r.
 
 The residual of strip k (units m^2/s^2, order one at seed speeds) is
 
@@ -77,8 +81,8 @@ Why these two numbers, and why the solvers stay sane:
   collapse); with lambda_0 = 0.5 it integrates, as with 0.2.0's fade.  The power n = 16 is then
   the smallest power of two that leaves the slowest bundled root within 0.5 % (n = 8 would give
   0.947 there).
-* lambda does not depend on w, so d(res_k)/dw_k is phi dT/dw - d(U^2 C_T)/dw as before and the
-  strip balance stays monotone in w with one root.
+* lambda does not depend on w, so d(res_k)/dw_k is phi dT/dw - d(U^2 C_T)/dw as before: the fade
+  adds no fold of its own (the stall's, above, is the section's).
 * phi is C-infinity in (Omega, U) (Omega enters through smooth_abs, U through U_abs >= U_eps);
   its largest slope, d phi / d lambda = n / (4 lambda_0) = 8 at lambda = lambda_0 (1 for 0.2.0's
   fade), is crossed only in the spin-up of a release or a tumble (phi goes from 0.1 to 0.9 while

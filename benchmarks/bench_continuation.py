@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import statistics
 import sys
 import time
@@ -27,7 +28,10 @@ import numpy as np
 from dynamics.model import SamaraModel
 from dynamics.seed import apply_overrides, load_seed
 from eqsolve.branches import EquilibriumContinuation
-from eqsolve.equilibrium import EquilibriumProblem
+from eqsolve.equilibrium import EquilibriumProblem, classify
+from eqsolve.stability import compile_reduced_jacobian
+
+from _timing import busy  # benchmarks/_timing.py (the script's own folder)
 
 
 def main(argv=None):
@@ -37,36 +41,65 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-boundary", action="store_true")
     ap.add_argument("--compile", action="store_true",
-                    help="also time the branch with the corrector's functions compiled (the "
-                         "first run compiles; later runs load from the disk cache)")
+                    help="also time the branch with the corrector's functions and the stability "
+                         "Jacobian compiled (the first run compiles; later runs load from the "
+                         "disk cache)")
+    ap.add_argument("--busy", action="store_true",
+                    help="run one other CPU-bound process beside the benchmark (the issue's "
+                         "targets are stated that way)")
     args = ap.parse_args(argv)
+    with busy(args.busy):
+        return _run(args)
+
+
+def _branch_rates(cont, eq, repeat):
+    """(median points per wall second, median points per CPU second of this process, branch)."""
+    wall, cpu = [], []
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        br = cont.run(eq.unknowns, 0.008, 0.03, max_points=400)
+        wall.append(br.n_points / (time.perf_counter() - t0))
+        cpu.append(br.n_points / (time.process_time() - c0))
+    return statistics.median(wall), statistics.median(cpu), br
+
+
+def _run(args):
+    print(f"{os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.2f}; "
+          f"busy process beside: {'yes' if args.busy else 'no'}")
     base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
     seed = dataclasses.replace(base, panels=args.panels)
     model = SamaraModel(seed, "default")
     prob = EquilibriumProblem(model)
-    res = prob.solve()
-    eq = next(e for e in res.equilibria if e.classification == "autorotation")
+    res = prob.solve(stability=False)
+    eq = next(e for e in (prob.describe(r.unknowns) for r in res.equilibria)
+              if classify(e) == "autorotation")
     cont = EquilibriumContinuation(prob, "nut.position[1]", scale=0.022)
-    rates = []
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        br = cont.run(eq.unknowns, 0.008, 0.03, max_points=400)
-        dt = time.perf_counter() - t0
-        rates.append(br.n_points / dt)
-    print(f"one-parameter branch at {args.panels} panels: {br.n_points} points, median "
-          f"{statistics.median(rates):.0f} points/s (target >= 200), special points: "
-          f"{[s['kind'] for s in br.special]}")
+    w_pl, c_pl, br = _branch_rates(cont, eq, args.repeat)
+    print(f"one-parameter branch at {args.panels} panels (plain SX): {br.n_points} points, "
+          f"median {w_pl:.0f} points/s wall, {c_pl:.0f} per CPU second (target >= 200), "
+          f"special points: {[s['kind'] for s in br.special]}")
     if args.compile:
         t0 = time.perf_counter()
         ccont = EquilibriumContinuation(prob, "nut.position[1]", scale=0.022, compile=True)
         t_c = time.perf_counter() - t0
-        rates = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            br = ccont.run(eq.unknowns, 0.008, 0.03, max_points=400)
-            rates.append(br.n_points / (time.perf_counter() - t0))
-        print(f"  compiled corrector (compile or cache load {t_c:.1f} s): median "
-              f"{statistics.median(rates):.0f} points/s, {br.n_points} points")
+        w_c1, c_c1, br_c1 = _branch_rates(ccont, eq, args.repeat)
+        print(f"  compiled corrector (compile or cache load {t_c:.1f} s), SX stability: median "
+              f"{w_c1:.0f} points/s wall, {c_c1:.0f} per CPU second, {br_c1.n_points} points")
+        t0 = time.perf_counter()
+        compile_reduced_jacobian(model)
+        t_s = time.perf_counter() - t0
+        w_c, c_c, br_c = _branch_rates(ccont, eq, args.repeat)
+        same = br_c.n_points == br_c1.n_points
+        # the same branch, point by point: the largest real part of the eigenvalues
+        dev = [abs(a["max_real_eigenvalue_1_s"] - b["max_real_eigenvalue_1_s"])
+               / max(1.0, abs(b["max_real_eigenvalue_1_s"]))
+               for a, b in zip(br_c.rows, br_c1.rows)] if same else [math.nan]
+        print(f"  compiled corrector and compiled stability Jacobian (compile or cache load "
+              f"{t_s:.1f} s): median {w_c:.0f} points/s wall, {c_c:.0f} per CPU second, "
+              f"{br_c.n_points} points; ratio to plain SX {w_c / w_pl:.2f}x wall, "
+              f"{c_c / c_pl:.2f}x CPU; largest real eigenvalue per point within "
+              f"{max(dev):.1e} (relative) of the SX stability's, same points: {same}")
+    print(f"load average now {os.getloadavg()[0]:.2f}")
     if args.skip_boundary:
         return 0
     from eqsolve.boundary_map import _bf_cell, trace_boundary

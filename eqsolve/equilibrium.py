@@ -301,6 +301,13 @@ class EquilibriumProblem:
                 # both take pg = [p; geometry(p)] (SamaraModel.extended_params): the
                 # parameter-only geometry once per parameter value, not per Newton step
                 self._p_of = model.extended_params
+                # IPOPT on the same compiled functions, built once (the parameters are an NLP
+                # parameter): see _compiled_nlp
+                self.solver = self._compiled_nlp(opts, *compact)
+                # the stability Jacobian of this model on the compiled compact graph too
+                from .stability import compile_reduced_jacobian
+
+                compile_reduced_jacobian(model)
             else:
                 self._r = compile_function(self._r)
                 self._jac_g = compile_function(self._jac_g)
@@ -364,6 +371,56 @@ class EquilibriumProblem:
                         s_h * Jr[6:, :] - (1 - s_h) * eye_w)
         return (ca.Function("eq_residual_c", [u, p, s_h], [r]),
                 ca.Function("eq_residual_jac_c", [u, p, s_h], [Jr]))
+
+    def _compiled_nlp(self, opts, f_r, f_j):
+        """The IPOPT feasibility problem over the compiled compact residual (``compile=True``;
+        ``f_r``, ``f_j`` of :meth:`_compact_residual_functions`): x = u, NLP parameter [pg; s],
+        g = (r(u, pg, s), descent(u)).  Its constraint Jacobian is the compiled chain-rule one
+        (``jac_g`` given to ``nlpsol``) and its Lagrangian Hessian the structural zero: the
+        objective is zero and the system is square (with the descent bound's slack), so the
+        Newton step is fixed by the constraint Jacobian alone and any Hessian acts on an empty
+        null space (the SX problem's limited-memory Hessian does the same work slower: IPOPT's
+        low-rank update costs extra back-solves every iteration).  IPOPT's other options are
+        the SX problem's.
+
+        ``nlpsol`` also forms the gradient of the Lagrangian (for multipliers this class never
+        asks for), which needs derivatives of the residual: the residual in the NLP's graph is
+        compiled with its Jacobian (d/du the chain-rule one, d/ds exact, d/dpg NaN: never
+        evaluated here, and NaN rather than a silently wrong number if it ever were)."""
+        m = N_ATTITUDE_UNKNOWNS + self.n
+        npg = self.model.geometry_function().size1_out(0)
+        from dynamics.model import compile_function
+
+        u, pg, s_h = ca.MX.sym("u", m), ca.MX.sym("pg", npg), ca.MX.sym("s")
+        out = ca.MX.sym("out_r", m)
+        r1 = f_r(u, pg, 1.0)
+        # r = (NE, s res - (1 - s) w): d r / d s = (0, res + w), res = r at s = 1
+        dr_ds = ca.vertcat(ca.MX(N_ATTITUDE_UNKNOWNS, 1), r1[N_ATTITUDE_UNKNOWNS:]
+                           + u[N_ATTITUDE_UNKNOWNS:])
+        r_nlp = ca.Function("eq_residual_nlp", [u, pg, s_h], [f_r(u, pg, s_h)])
+        jac_r = ca.Function("jac_eq_residual_nlp", [u, pg, s_h, out],
+                            [f_j(u, pg, s_h), ca.MX(ca.DM.nan(m, npg)), dr_ds],
+                            ["i0", "i1", "i2", "out_o0"], ["jac_o0_i0", "jac_o0_i1", "jac_o0_i2"])
+        r_nlp = compile_function(r_nlp, jacobian=jac_r)
+        u = ca.MX.sym("x", m)
+        ps = ca.MX.sym("p", npg + 1)
+        pg, s_h = ps[:npg], ps[npg]
+        v, _, _, _, _, nup = unpack_unknowns(u, self.V_s, self.Om_s, self.W_s)
+        descent = -ca.dot(v, nup)
+        g = ca.vertcat(r_nlp(u, pg, s_h), descent)
+        jac_g = ca.Function("nlp_jac_g", [u, ps],
+                            [g, ca.vertcat(self._jac_u(u, pg, s_h), ca.jacobian(descent, u))],
+                            ["x", "p"], ["g", "jac_g_x"])
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", m + 1)
+        hess = ca.Function("nlp_hess_l", [u, ps, lam_f, lam_g], [ca.MX(m, m)],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        o = dict(opts, jac_g=jac_g, hess_lag=hess, calc_lam_p=False)
+        o["ipopt.hessian_approximation"] = "exact"
+        return ca.nlpsol("equilibrium_c", "ipopt", {"x": u, "p": ps, "f": 0, "g": g}, o)
+
+    def _nlp_p(self, p):
+        """The NLP parameter vector at s = 1 for the parameters ``p``."""
+        return np.concatenate([self._p_of(np.asarray(p, float)), [1.0]])
 
     @staticmethod
     def resample(u, n_to: int) -> np.ndarray:
@@ -763,7 +820,7 @@ class EquilibriumProblem:
     def solve_from(self, u0, p=None, polish=True):
         """One IPOPT solve (s = 1) from scaled unknowns ``u0``: (ok, u, status, iterations)."""
         p = self.model.p0 if p is None else np.asarray(p, float)
-        sol = self.solver(x0=u0, p=np.concatenate([p, [1.0]]), lbx=self.lbx, ubx=self.ubx,
+        sol = self.solver(x0=u0, p=self._nlp_p(p), lbx=self.lbx, ubx=self.ubx,
                           lbg=self.lbg, ubg=self.ubg)
         st = self.solver.stats()
         u = np.array(sol["x"]).ravel()

@@ -93,10 +93,90 @@ def reduced_jacobian_functions(model):
     fun = ca.Function("reduced_jac", [X, z, p],
                       [ca.jacobian(f, X), ca.jacobian(f, z), ca.jacobian(res, X),
                        ca.jacobian(res, z)])
-    while len(_JACOBIAN_CACHE) >= _JACOBIAN_CACHE_SIZE:
-        del _JACOBIAN_CACHE[next(iter(_JACOBIAN_CACHE.keys()))]  # the oldest entry
-    _JACOBIAN_CACHE[model] = fun
+    _cache_put(_JACOBIAN_CACHE, model, fun)
     return fun
+
+
+#: compiled reduced-Jacobian blocks on the compact graph, per model (see
+#: :func:`compile_reduced_jacobian`); weakly keyed and bounded like the SX cache
+_COMPILED_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _cache_put(cache, model, value):
+    while len(cache) >= _JACOBIAN_CACHE_SIZE:
+        del cache[next(iter(cache.keys()))]  # the oldest entry
+    cache[model] = value
+
+
+def compile_reduced_jacobian(model):
+    """The reduced Jacobian blocks (fX, fz, gX, gz) of :func:`reduced_jacobian_functions` from
+    the model's compiled compact DAE Jacobian (:meth:`SamaraModel.compact_functions`, issue 14),
+    built and compiled once per model (disk cache of :func:`dynamics.model.compile_function`) and
+    then used by :func:`reduced_jacobian`, :func:`dynamic_inflow_jacobian` and
+    :func:`linear_stability` for that model.  Returns False (and the SX path stays in use)
+    when the model has no compact graph (a wind varying along the path).
+
+    The state of the compact DAE at (v, omega, n_up) is x = (0, q(n_up), v, omega) with the
+    quaternion q = (1 + n_z, n_y, -n_x, 0), whose rotation takes n_up to the inertial vertical
+    (normalised inside the model), so on the unit sphere the DAE sees the same n_up as ``core``
+    and the derivatives along the sphere's tangent plane are the same; the radial derivative is
+    not (it is the neutral direction the reduction removes).  So the n_up columns of J9 are
+    those of d/dn_up restricted to the tangent plane (the radial direction mapped to zero): J8
+    = E^T J9 E is the SX one to rounding (checked to 1e-10 relative in tests/test_stability.py),
+    and J9's spectrum is J8's and the neutral zero.  The wind parameters are zeroed inside: the
+    linearisation is in the air frame, as ``core(v, v, ...)`` of the SX path."""
+    got = _COMPILED_CACHE.get(model)
+    if got is not None:
+        return got
+    c = model.compact_functions()
+    if c is None:
+        _cache_put(_COMPILED_CACHE, model, False)
+        return False
+    from dynamics.model import compile_function
+
+    n = model.n
+    X = ca.MX.sym("X", 9)
+    z = ca.MX.sym("z", n)
+    npar = len(model.param_names)
+    pg = ca.MX.sym("pg", model.geometry_function().size1_out(0))
+    mask = np.array([0.0 if nm.startswith("wind[") else 1.0 for nm in model.param_names])
+    pg_air = ca.vertcat(pg[:npar] * ca.DM(mask), pg[npar:])
+    v, om, nu = X[0:3], X[3:6], X[6:9]
+    x = ca.vertcat(0, 0, 0, 1 + nu[2], nu[1], -nu[0], 0, v, om)
+    dx_dX = np.zeros((13, 9))
+    dx_dX[3, 8], dx_dX[4, 7], dx_dX[5, 6] = 1.0, 1.0, -1.0  # dq / dn_up
+    dx_dX[7:13, 0:6] = np.eye(6)
+    J = c["jac_g"](x, z, pg_air)
+    # the tangent projector I - n n^T on the n_up columns (n unit at a root)
+    Pn = ca.MX.eye(3) - ca.mtimes(nu, nu.T)
+    T = ca.blockcat([[ca.MX.eye(6), ca.MX(6, 3)], [ca.MX(3, 6), Pn]])
+    dxT = ca.mtimes(ca.DM(dx_dX), T)
+
+    def skew(a):
+        return ca.vertcat(ca.horzcat(0, -a[2], a[1]), ca.horzcat(a[2], 0, -a[0]),
+                          ca.horzcat(-a[1], a[0], 0))
+
+    # d(-omega x n_up) / d(v, omega, n_up): exact, linear
+    dn = ca.horzcat(ca.MX(3, 3), skew(nu), -ca.mtimes(skew(om), Pn))
+    fX = ca.vertcat(ca.mtimes(J[7:13, 0:13], dxT), dn)
+    fz = ca.vertcat(J[7:13, 13:], ca.MX(3, n))
+    gX = ca.mtimes(J[13:, 0:13], dxT)
+    gz = J[13:, 13:]
+    fun = ca.Function("reduced_jac_c", [X, z, pg], [fX, fz, gX, gz], ["X", "z", "pg"],
+                      ["fX", "fz", "gX", "gz"])
+    out = compile_function(fun)  # the value must not refer to the model (weak key)
+    _cache_put(_COMPILED_CACHE, model, out)
+    return out
+
+
+def _blocks(model, X, w, p):
+    """(fX, fz, gX, gz) as dense arrays: compiled on the compact graph when
+    :func:`compile_reduced_jacobian` was called for ``model``, else the SX Function."""
+    got = _COMPILED_CACHE.get(model)
+    if got:
+        return tuple(dense(a) for a in got(X, w, model.extended_params(p))), True
+    fun = reduced_jacobian_functions(model)
+    return tuple(dense(a) for a in fun(X, w, p)), False
 
 
 def _solve_gz(gz, gX):
@@ -158,9 +238,10 @@ def reduced_jacobian_sym(model, v_b, omega_b, n_up_b, w, p, beta, theta):
 
 
 def reduced_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta):
-    fun = reduced_jacobian_functions(model)
+    """(J8, J9) at a root; compiled on the compact graph after :func:`compile_reduced_jacobian`
+    for ``model`` (then J9's n_up columns are restricted to the tangent plane; J8 the same)."""
     X = np.concatenate([v_b, omega_b, n_up_b])
-    fX, fz, gX, gz = (dense(a) for a in fun(X, w, p))
+    (fX, fz, gX, gz), _ = _blocks(model, X, w, p)
     J9 = fX - fz @ _solve_gz(gz, gX)
     E = tangent_embedding(beta, theta)
     return E.T @ J9 @ E, J9
@@ -168,9 +249,8 @@ def reduced_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta):
 
 def dynamic_inflow_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta, disc_radius):
     """The (8 + N) linearisation with the induced velocities as states (module doc)."""
-    fun = reduced_jacobian_functions(model)
     X = np.concatenate([v_b, omega_b, n_up_b])
-    fX, fz, gX, gz = (dense(a) for a in fun(X, w, p))
+    (fX, fz, gX, gz), _ = _blocks(model, X, w, p)
     E = tangent_embedding(beta, theta)
     two_L = 2.0 * 8.0 / (3.0 * math.pi) * disc_radius
     return np.block([[E.T @ fX @ E, E.T @ fz], [gX @ E / two_L, gz / two_L]])

@@ -280,9 +280,15 @@ class EquilibriumProblem:
         }
         if ipopt_options:
             opts.update(ipopt_options)
-        self.solver = ca.nlpsol("equilibrium", "ipopt", nlp, opts)
-        # reuse IPOPT's exact constraint Jacobian for Newton (saves building it twice)
-        self._jac_g = self.solver.get_function("nlp_jac_g")
+        # IPOPT is built on first use (:attr:`solver`): the multistart tries Newton first and a
+        # cold ``samara solve`` often never calls IPOPT, whose build took ~1 s of it at 101
+        # panels beyond the constraint Jacobian Newton needs anyway.  That Jacobian is the same
+        # SX Function nlpsol forms (``nlp_jac_g``: the same AD, bit-identical values)
+        self._solver = None
+        self._make_solver = lambda: ca.nlpsol("equilibrium", "ipopt", nlp, opts)
+        g = nlp["g"]
+        self._jac_g = ca.Function("nlp_jac_g", [u, nlp["p"]], [g, ca.jacobian(g, u)],
+                                  ["x", "p"], ["g", "jac_g_x"])
         #: with compile=True and a compact graph: (u, pg, s) -> d r / d u, (6 + N) x (6 + N)
         self._jac_u = None
         self._p_of = _as_is  # the residual's parameter input of p (pg on the compact graph)
@@ -303,7 +309,7 @@ class EquilibriumProblem:
                 self._p_of = model.extended_params
                 # IPOPT on the same compiled functions, built once (the parameters are an NLP
                 # parameter): see _compiled_nlp
-                self.solver = self._compiled_nlp(opts, *compact)
+                self._make_solver = lambda: self._compiled_nlp(opts, *compact)
                 # the stability Jacobian of this model on the compiled compact graph too
                 from .stability import compile_reduced_jacobian
 
@@ -372,6 +378,13 @@ class EquilibriumProblem:
         return (ca.Function("eq_residual_c", [u, p, s_h], [r]),
                 ca.Function("eq_residual_jac_c", [u, p, s_h], [Jr]))
 
+    @property
+    def solver(self):
+        """The IPOPT ``nlpsol`` of the equilibrium problem, built on first use."""
+        if self._solver is None:
+            self._solver = self._make_solver()
+        return self._solver
+
     def _compiled_nlp(self, opts, f_r, f_j):
         """The IPOPT feasibility problem over the compiled compact residual (``compile=True``;
         ``f_r``, ``f_j`` of :meth:`_compact_residual_functions`): x = u, NLP parameter [pg; s],
@@ -416,6 +429,11 @@ class EquilibriumProblem:
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         o = dict(opts, jac_g=jac_g, hess_lag=hess, calc_lam_p=False)
         o["ipopt.hessian_approximation"] = "exact"
+        # MUMPS's own scaling of the KKT matrix is redundant for these equations (unknowns and
+        # residuals are scaled to order one, module doc) and took ~30 % of a warm solve
+        # (benchmarks/bench_equilibrium.py --compile); the iterates agree to rounding
+        for k in ("ipopt.mumps_scaling", "ipopt.mumps_permuting_scaling"):
+            o.setdefault(k, 0)
         return ca.nlpsol("equilibrium_c", "ipopt", {"x": u, "p": ps, "f": 0, "g": g}, o)
 
     def _nlp_p(self, p):

@@ -285,7 +285,7 @@ class EquilibriumProblem:
         # panels beyond the constraint Jacobian Newton needs anyway.  That Jacobian is the same
         # SX Function nlpsol forms (``nlp_jac_g``: the same AD, bit-identical values)
         self._solver = None
-        self._make_solver = lambda: ca.nlpsol("equilibrium", "ipopt", nlp, opts)
+        self._solver_spec = (nlp, opts, None)  # (SX NLP, options, compact functions)
         g = nlp["g"]
         self._jac_g = ca.Function("nlp_jac_g", [u, nlp["p"]], [g, ca.jacobian(g, u)],
                                   ["x", "p"], ["g", "jac_g_x"])
@@ -309,7 +309,7 @@ class EquilibriumProblem:
                 self._p_of = model.extended_params
                 # IPOPT on the same compiled functions, built once (the parameters are an NLP
                 # parameter): see _compiled_nlp
-                self._make_solver = lambda: self._compiled_nlp(opts, *compact)
+                self._solver_spec = (None, opts, compact)
                 # the stability Jacobian of this model on the compiled compact graph too
                 from .stability import compile_reduced_jacobian
 
@@ -382,7 +382,9 @@ class EquilibriumProblem:
     def solver(self):
         """The IPOPT ``nlpsol`` of the equilibrium problem, built on first use."""
         if self._solver is None:
-            self._solver = self._make_solver()
+            nlp, opts, compact = self._solver_spec
+            self._solver = (ca.nlpsol("equilibrium", "ipopt", nlp, opts) if compact is None
+                            else self._compiled_nlp(opts, *compact))
         return self._solver
 
     def _compiled_nlp(self, opts, f_r, f_j):

@@ -942,7 +942,8 @@ def _fit_trajectory_gn(model, data, idx, theta0, x0g, free_x0, used, masks, hori
     scales = np.concatenate([x_scale[free_x0], [_scale_of(v) for v in theta0]])
     try:
         prop = Propagator(model, np.asarray(data.t, float), idx, free_x0, rtol=rtol, atol=atol,
-                          sens_atol=1e6, sens_rtol=max(rtol, SENS_RTOL))
+                          sens_atol=1e6, sens_rtol=max(rtol, SENS_RTOL),
+                          sens_rtol_loose=max(rtol, SENS_RTOL_LOOSE))
         res = levenberg_marquardt(prop, model.p0, idx, x0g, theta0, residual, jacobian,
                                   constraints=constraints, project=project, scales=scales,
                                   max_iter=max_iter)
@@ -1024,3 +1025,11 @@ def _uniform(t) -> bool:
 #: ample: on the 0.3 s test drop the estimates move by 1e-5 relative (2e-4 standard errors)
 #: against rtol 1e-8, and the exact-data recovery stays below 1e-6
 SENS_RTOL = 1e-6
+
+#: Gauss-Newton: IDAS rtol of the sensitivity integrations that only steer the iteration, far
+#: from the minimum (:func:`eqsolve.fit_gn.levenberg_marquardt`; convergence and the covariance
+#: use ``SENS_RTOL``).  On the issue's drop (3 s, 41 strips) J at 1e-4 is 4e-3 relative from J at
+#: 1e-6 (1.5e-2 in the worst column): a step on it lands ~1e-2 of the step from the Gauss-Newton
+#: step, while the iteration itself converges at 0.03..0.005 per step there, so it costs no
+#: iterations; the integration takes 1218 steps instead of 2811 (benchmarks/bench_fit.py)
+SENS_RTOL_LOOSE = 1e-4

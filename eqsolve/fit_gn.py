@@ -73,26 +73,36 @@ class GaussNewtonError(RuntimeError):
 
 def _sens_functions(model: SamaraModel, pidx, ndir_x0):
     """The augmented (sensitivity) DAE in CasADi's integrator signature and its block-diagonal
-    Newton Jacobian (the signature of ``Function.jacobian()``), over the compact graph."""
+    Newton Jacobian (the signature of ``Function.jacobian()``), over the compact graph.
+
+    The integrator's parameter is ``[pg; vec G]``: ``pg`` = :meth:`SamaraModel.extended_params`
+    (the parameters with their geometry computed once per integration, as
+    :meth:`SamaraModel.integrator_functions` with ``extended=True``) and ``G`` = d pg / d theta
+    (npg x ntheta, numeric, :func:`_geometry_jacobian`), so that the parameter columns
+    f_theta = f_pg G are one forward derivative of the state-dependent layers, not of the
+    geometry at every residual evaluation."""
     c = model.compact_functions()
     if c is None or model.dae_dynamic_inflow is not None:
         return None
-    n, npar = model.n, len(model.param_names)
+    n = model.n
+    npg = model.geometry_function().size1_out(0)
     ns = ndir_x0 + len(pidx)
+    npar = npg * (1 + len(pidx))
     t, u = ca.MX.sym("t"), ca.MX.sym("u", 0)
-    x, z, p = ca.MX.sym("x", NX), ca.MX.sym("z", n), ca.MX.sym("p", npar)
+    x, z, pa = ca.MX.sym("x", NX), ca.MX.sym("z", n), ca.MX.sym("p", npar)
+    pg, G = pa[:npg], ca.reshape(pa[npg:], npg, len(pidx))
     Sx, Sz = ca.MX.sym("Sx", NX, ns), ca.MX.sym("Sz", n, ns)
-    xdot, res = c["dae"](x, z, p)
-    J = c["jac"](x, z, p)                              # d(xdot, res)/d(x, z)
-    E = np.zeros((npar, len(pidx)))
-    for j, k in enumerate(pidx):
-        E[k, j] = 1.0
-    Fp = ca.jtimes(ca.vertcat(xdot, res), p, ca.DM(E))  # d(xdot, res)/d theta, forward mode
+    xdot, res = c["dae_g"](x, z, pg)
+    J = c["jac_g"](x, z, pg)                           # d(xdot, res)/d(x, z)
+    nth = len(pidx)
+    fwd = c["dae_g"].forward(nth)                      # d(xdot, res)/d theta, forward mode
+    dxd, dres = fwd(x, z, pg, xdot, res, ca.MX(NX, nth), ca.MX(n, nth), G)
+    Fp = ca.vertcat(dxd, dres)
     seed = ca.horzcat(ca.MX(NX + n, ndir_x0), Fp)
     dS = ca.mtimes(J, ca.vertcat(Sx, Sz)) + seed
     xa, za = ca.vertcat(x, ca.vec(Sx)), ca.vertcat(z, ca.vec(Sz))
     empty = ca.MX(0, 1)
-    f = ca.Function("samara_sens", [t, xa, za, p, u],
+    f = ca.Function("samara_sens_g", [t, xa, za, pa, u],
                     [ca.vertcat(xdot, ca.vec(dS[:NX, :])), ca.vertcat(res, ca.vec(dS[NX:, :])),
                      empty, empty], ca.dyn_in(), ca.dyn_out())
     Jxx, Jxz, Jzx, Jzz = J[:NX, :NX], J[:NX, NX:], J[NX:, :NX], J[NX:, NX:]
@@ -111,10 +121,17 @@ def _sens_functions(model: SamaraModel, pidx, ndir_x0):
             else:
                 outs.append(ca.MX(nrow[o], ncol[i]))
     outs_nom = [ca.MX.sym(f"out_{o}", nrow[o], 1) for o in ("ode", "alg", "quad", "zero")]
-    jac = ca.Function("jac_samara_sens", [t, xa, za, p, u, *outs_nom], outs,
+    jac = ca.Function("jac_samara_sens_g", [t, xa, za, pa, u, *outs_nom], outs,
                       ["t", "x", "z", "p", "u", "out_ode", "out_alg", "out_quad", "out_zero"],
                       names)
     return f, jac
+
+
+def _geometry_jacobian(model: SamaraModel, pidx) -> ca.Function:
+    """p -> d pg / d theta (npg x ntheta), pg = :meth:`SamaraModel.extended_params` (p)."""
+    p = ca.SX.sym("p", len(model.param_names))
+    jac = ca.jacobian(model.geometry_function()(p), p)
+    return ca.Function("samara_geometry_jac", [p], [jac[:, list(pidx)]])
 
 
 def _with_jacobian(f, jac):
@@ -125,7 +142,14 @@ def _with_jacobian(f, jac):
 
 @dataclass
 class Propagator:
-    """Plain and sensitivity integrations of a model over fixed sample times (t[0] = 0)."""
+    """Plain and sensitivity integrations of a model over fixed sample times (t[0] = 0).
+
+    ``sens_rtol`` is the IDAS rtol of the sensitivity integrations (default ``rtol``);
+    ``sens_rtol_loose`` that of the loose ones (``sensitivities(..., loose=True)``, default
+    ``sens_rtol``), which only steer the iteration (see :func:`levenberg_marquardt`).  The plain
+    integrations use the model's compiled quasi-steady DAE with the geometry precomputed
+    (:meth:`SamaraModel.integrator_functions` with ``extended=True``: the library
+    :func:`eqsolve.simulate.simulate` compiles, so its disk cache is shared)."""
     model: SamaraModel
     t: np.ndarray
     pidx: list
@@ -134,18 +158,22 @@ class Propagator:
     atol: float = 1e-10
     sens_rtol: float | None = None
     sens_atol: float | None = None
+    sens_rtol_loose: float | None = None
     codegen: bool = True
     compile_time_s: float = 0.0
     n_plain: int = 0
     n_sens: int = 0
+    n_sens_loose: int = 0
     _F: object = field(default=None, repr=False)
     _Fs: object = field(default=None, repr=False)
+    _Fs_loose: object = field(default=None, repr=False)
+    _G: object = field(default=None, repr=False)
     _root: object = field(default=None, repr=False)
 
     def __post_init__(self):
         t0 = time.perf_counter()
         m = self.model
-        pair = m.integrator_functions()
+        pair = m.integrator_functions(extended=True)
         sens = _sens_functions(m, self.pidx, len(self.x0_dirs))
         if pair is None or sens is None:
             raise GaussNewtonError("the Gauss-Newton fit needs the quasi-steady DAE with a "
@@ -157,24 +185,34 @@ class Propagator:
         else:   # the same graphs evaluated by CasADi's virtual machine (no compiler needed)
             f, fs = (_with_jacobian(*fj) for fj in (pair, sens))
         self.compile_time_s = time.perf_counter() - t0
+        self._G = _geometry_jacobian(m, self.pidx)
         grid = [float(v) for v in self.t[1:]]
         base = {"abstol": self.atol, "max_num_steps": 20000, "calc_ic": True}
         self._F = ca.integrator("gn_plain", "idas", f, 0.0, grid,
                                 dict(base, reltol=self.rtol))
         nd = len(self.x0_dirs) + len(self.pidx)
-        so = dict(base, reltol=self.sens_rtol or self.rtol)
+        so = dict(base)
         if self.sens_atol is not None:
             # the sensitivities out of (or loosely in) IDAS's error test: the step size is
             # then the nominal trajectory's
             sa = self.sens_atol
             so["abstolv"] = ([self.atol] * NX + [sa] * (NX * nd) + [self.atol] * m.n
                              + [sa] * (m.n * nd))
-        self._Fs = ca.integrator("gn_sens", "idas", fs, 0.0, grid, so)
+        tight = self.sens_rtol or self.rtol
+        self._Fs = ca.integrator("gn_sens", "idas", fs, 0.0, grid, dict(so, reltol=tight))
+        self._Fs_loose = (self._Fs if not self.sens_rtol_loose or self.sens_rtol_loose <= tight
+                          else ca.integrator("gn_sens_loose", "idas", fs, 0.0, grid,
+                                             dict(so, reltol=self.sens_rtol_loose)))
         zs = ca.MX.sym("z", m.n)
         xp = ca.MX.sym("xp", NX + len(m.param_names))
         res = m.compact_functions()["alg"](xp[:NX], zs, xp[NX:])
         self._root = ca.rootfinder("gn_z0", "newton", ca.Function("g0", [zs, xp], [res]),
                                    {"abstol": 1e-12, "max_iter": 50, "error_on_fail": False})
+
+    @property
+    def has_loose(self) -> bool:
+        """Whether loose sensitivity integrations differ from the tight ones."""
+        return self._Fs_loose is not self._Fs
 
     def z0(self, x0, p, guess=None):
         zg = np.zeros(self.model.n) if guess is None else guess
@@ -188,23 +226,28 @@ class Propagator:
         """States at the sample times (ns x 13), or None when IDAS fails."""
         self.n_plain += 1
         try:
-            out = self._F(x0=x0, z0=z0, p=p)
+            out = self._F(x0=x0, z0=z0, p=self.model.extended_params(p))
         except RuntimeError:
             return None
         X = np.array(out["xf"]).T
         X = np.vstack([x0[None, :], X])
         return X if np.all(np.isfinite(X)) else None
 
-    def sensitivities(self, x0, p, z0):
-        """States (ns x 13) and sensitivities (ns x 13 x ndir) at the sample times."""
+    def sensitivities(self, x0, p, z0, loose=False):
+        """States (ns x 13) and sensitivities (ns x 13 x ndir) at the sample times; ``loose``:
+        integrated at ``sens_rtol_loose``."""
         self.n_sens += 1
+        self.n_sens_loose += bool(loose and self.has_loose)
         nd = len(self.x0_dirs) + len(self.pidx)
         S0 = np.zeros((NX, nd))
         for j, i in enumerate(self.x0_dirs):
             S0[i, j] = 1.0
+        pa = np.concatenate([self.model.extended_params(p),
+                             np.array(self._G(p)).ravel("F")])
         try:
-            out = self._Fs(x0=np.concatenate([x0, S0.ravel("F")]),
-                           z0=np.concatenate([z0, np.zeros(self.model.n * nd)]), p=p)
+            out = (self._Fs_loose if loose else self._Fs)(
+                x0=np.concatenate([x0, S0.ravel("F")]),
+                z0=np.concatenate([z0, np.zeros(self.model.n * nd)]), p=pa)
         except RuntimeError:
             return None, None
         XA = np.array(out["xf"]).T                       # (ns-1) x (13 (nd + 1))
@@ -233,6 +276,7 @@ class GNResult:
     history: list             # (iteration, cost, mu, wall s)
     n_plain: int = 0
     n_sens: int = 0
+    n_sens_loose: int = 0
     compile_time_s: float = 0.0
     wall_time_s: float = 0.0
     method: str = "gauss-newton"
@@ -284,12 +328,18 @@ def levenberg_marquardt(prop: Propagator, p_full, pidx, x0, theta, residual, jac
     history = [(0, cost, math.nan, time.perf_counter() - t0)]
     status, J = "Maximum_Iterations_Exceeded", None
     it = 0
+    # loose sensitivities steer the iteration while far from the minimum; every convergence
+    # decision (and so the J of the covariance) is taken on tight ones
+    tight = not prop.has_loose
+    verify = False      # converged on loose sensitivities: to be confirmed on tight ones
+    dec_prev = None
     for it in range(1, max_iter + 1):
-        Xs, S = prop.sensitivities(xx, pp, z0)
+        Xs, S = prop.sensitivities(xx, pp, z0, loose=not tight)
         if S is None:
             raise GaussNewtonError("the sensitivity integration failed at an iterate",
                                    "sensitivity failed")
         J = jacobian(X, S)
+        j_tight = tight
         N = _null_space(None if constraints is None else constraints(v), v.size)
         JN = J @ N
         A = JN.T @ JN
@@ -299,11 +349,17 @@ def levenberg_marquardt(prop: Propagator, p_full, pidx, x0, theta, residual, jac
             mu = 1e-3   # relative to Marquardt's scaling D = diag(J^T J)
         # the decrease the undamped Gauss-Newton step predicts: nothing left to gain (to the
         # integration's accuracy) means converged
-        e_gn = np.linalg.lstsq(JN, -r, rcond=None)[0]
+        # (from the normal equations: the same minimiser; a least-squares solve of the
+        # n x n system of the n unknowns, not of the samples x n one: 40 ms a call under load)
+        e_gn = np.linalg.lstsq(A, -g, rcond=None)[0]
         gn_pred = 0.5 * float(-(g @ e_gn))
-        if gn_pred <= 1e-6 * ftol * (1.0 + cost):
+        if gn_pred <= (ftol if verify else 1e-6 * ftol) * (1.0 + cost):
+            if not j_tight:
+                tight = True    # the same point again, on tight sensitivities
+                continue
             status = "Solve_Succeeded"
             break
+        verify = False
         accepted = False
         for _ in range(60):
             try:
@@ -343,6 +399,9 @@ def levenberg_marquardt(prop: Propagator, p_full, pidx, x0, theta, residual, jac
         if verbose:
             print(f"gn: it {it} cost {cost:.10g} mu {mu:.3g} "
                   f"{time.perf_counter() - t0:.1f} s")
+        if not accepted and not j_tight:
+            tight = verify = True   # decide at this point on tight sensitivities
+            continue
         if not accepted:
             # no damped step decreases the cost: at the minimum when even the undamped step
             # promised no more than the cost is known to (ftol x (1 + cost), the integration's
@@ -350,14 +409,26 @@ def levenberg_marquardt(prop: Propagator, p_full, pidx, x0, theta, residual, jac
             status = ("Solve_Succeeded" if gn_pred <= ftol * (1.0 + cost)
                       else "Search_Direction_Stalled")
             break
+        dec = cost_old - cost
+        if (step <= xtol or pred_taken <= ftol * (1.0 + cost_old)) and not j_tight:
+            # converged on loose sensitivities: confirmed when the undamped step from here,
+            # on tight ones, promises no more than ftol x (1 + cost); iterating on otherwise
+            tight = verify = True
+            continue
         if step <= xtol or pred_taken <= ftol * (1.0 + cost_old):
             # J is kept from the previous iterate: the last step moved the unknowns by
             # ~sqrt(2 ftol (1 + cost)) standard errors, which changes J (and the covariance) by
             # far less than the sensitivities' own integration error
             status = "Solve_Succeeded"
             break
+        if not tight and dec_prev is not None and dec * (dec / dec_prev) <= ftol * (1.0 + cost):
+            # the next step, at the last two steps' linear rate, passes the convergence test:
+            # its J (the covariance's) is computed on tight sensitivities
+            tight = True
+        dec_prev = dec
     return GNResult(success=status == "Solve_Succeeded", status=status, iterations=it,
                     x0=xx, p=v[nx0:].copy(), xs=X, t_samples=np.asarray(prop.t, float), r=r,
                     jac_r=J, objective=cost, history=history, n_plain=prop.n_plain,
-                    n_sens=prop.n_sens, compile_time_s=prop.compile_time_s,
+                    n_sens=prop.n_sens, n_sens_loose=prop.n_sens_loose,
+                    compile_time_s=prop.compile_time_s,
                     wall_time_s=time.perf_counter() - t0)

@@ -3,6 +3,7 @@
 
     python benchmarks/bench_fit.py                 # small case: 0.3 s drop, 11 strips
     python benchmarks/bench_fit.py --issue         # the issue's case: 3 s, 300 samples, 41 strips
+    python benchmarks/bench_fit.py --issue --cold-cache   # the same, compiling from scratch
     python benchmarks/bench_fit.py --duration 0.5 --panels 21 --repeat 3
 
 The data: a synthetic drop of the reference seed (the paper's vertical release tilted 20 deg,
@@ -23,10 +24,13 @@ parameters at 0.9 and 1.05 of their true values and the release tilted 18 deg at
   cost x (1 + 1e-3), or until ``--scipy-budget`` seconds (then the ratio is a lower bound).
 
 Prints the medians of ``--repeat`` library fits and the one least_squares run, their ratio
-(measured in this run), wall and CPU (process) times, the load average before and after, and
-the library's wall time against the issue's 30 s target (stated for the issue's case).  The
-library's first fit of a model includes generating and compiling its sensitivity DAE (cached
-on disk, ``$SAMARA_CACHE``); its compile time is printed.  The machine is shared: read the
+(measured in this run), wall and CPU times (the process and the C compiler it waits for), the
+load average before and after, and the library's wall time against the issue's 30 s target
+(stated for the issue's case).  The library's first fit of a model includes generating and
+compiling its DAE and sensitivity DAE (cached on disk, ``$SAMARA_CACHE``); its compile (or cache
+load) time is printed.  ``--cold-cache`` points ``$SAMARA_CACHE`` at an empty directory before
+the library's fit (the honest first-run number; least_squares's ``simulate`` then loads the
+DAE that fit compiled); without it the cache is as found (warm: a user's second fit).  The machine is shared: read the
 ratio, not the absolute times.
 """
 
@@ -61,6 +65,12 @@ FREE = list(range(2, 13))
 
 class _Budget(Exception):
     pass
+
+
+def cpu_time():
+    """CPU seconds of this process and of its waited-for children (the C compiler)."""
+    t = os.times()
+    return time.process_time() + t.children_user + t.children_system
 
 
 def make_drop(panels, duration, noise=True):
@@ -99,7 +109,7 @@ def scipy_fit(m, idx, d, x0g, theta_g, target_cost, budget_s, diff_step=1e-6):
     x_fixed = x0g.copy()
     trace = []   # (elapsed s, cost) of every residual evaluation
     t0 = time.perf_counter()
-    c0 = time.process_time()
+    c0 = cpu_time()
 
     def resid(z):
         if time.perf_counter() - t0 > budget_s:
@@ -116,7 +126,7 @@ def scipy_fit(m, idx, d, x0g, theta_g, target_cost, budget_s, diff_step=1e-6):
             mc = model_columns(np.asarray(r.x))
             out = (np.concatenate([mc[k] for k in SIG]) - y) / sg
         trace.append((time.perf_counter() - t0, 0.5 * float(out @ out),
-                      time.process_time() - c0))
+                      cpu_time() - c0))
         return out
 
     z0 = np.concatenate([x0g[FREE], theta_g])
@@ -127,10 +137,10 @@ def scipy_fit(m, idx, d, x0g, theta_g, target_cost, budget_s, diff_step=1e-6):
     except _Budget:
         pass
     total = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    cpu = cpu_time() - c0
     reached = next((t for t, c, _ in trace if c <= target_cost * (1 + 1e-3)), None)
     reached_cpu = next((u for _, c, u in trace if c <= target_cost * (1 + 1e-3)), None)
-    within = {tol: next((t for t, c, _ in trace if c <= target_cost * (1 + tol)), None)
+    within = {tol: next(((t, u) for t, c, u in trace if c <= target_cost * (1 + tol)), None)
               for tol in (1e-2, 1e-1)}
     return {"time_to_target_s": reached, "cpu_to_target_s": reached_cpu,
             "time_within": within, "total_s": total,
@@ -151,6 +161,9 @@ def main(argv=None):
     ap.add_argument("--diff-step", type=float, default=1e-6,
                     help="least_squares' relative finite-difference step")
     ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--cold-cache", action="store_true",
+                    help="the library's first fit compiles into an empty $SAMARA_CACHE (a "
+                         "temporary directory): the honest first-run time")
     ap.add_argument("--method", default="gauss-newton",
                     choices=("gauss-newton", "collocation", "shooting"),
                     help="the library's method (fit_trajectory's method=)")
@@ -164,15 +177,25 @@ def main(argv=None):
           f"({len(FREE)} components)")
     print(f"load average before: {', '.join(f'{v:.2f}' for v in os.getloadavg())} "
           f"({os.cpu_count()} cores)")
+    if a.cold_cache:
+        import tempfile
+        cold = tempfile.mkdtemp(prefix="samara-cold-cache-")
+        os.environ["SAMARA_CACHE"] = cold
+        print(f"cache: cold ({cold}); the first library fit compiles, least_squares's "
+              f"simulate then finds the compiled DAE there")
+    else:
+        print(f"cache: as found ({os.environ.get('SAMARA_CACHE', '~/.cache/samara-flight')}; "
+              f"warm when this case was fitted before)")
     times, cpus, f, cost = [], [], None, None
     for _ in range(a.repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), cpu_time()
         f, cost = library_fit(m, d, x0g, theta_g, a.method)
         times.append(time.perf_counter() - t0)
-        cpus.append(time.process_time() - c0)
+        cpus.append(cpu_time() - c0)
     lib = statistics.median(times)
     res = f.trajectory["result"]
-    extra = (f"; {res.n_sens} sensitivity and {res.n_plain} plain integrations, compile "
+    extra = (f"; {res.n_sens} sensitivity ({getattr(res, 'n_sens_loose', 0)} of them loose) "
+             f"and {res.n_plain} plain integrations, compile (or cache load) "
              f"{res.compile_time_s:.1f} s" if hasattr(res, "n_sens") else "")
     est = np.array([f.estimates[n] for n in VARY])
     st = f.statistics
@@ -202,10 +225,11 @@ def main(argv=None):
         print(f"  never reached the library's cost (x 1.001); ratio > "
               f"{s['total_s'] / lib:.2f} in wall time, > {s['cpu_s'] / statistics.median(cpus):.2f}"
               f" in CPU time (lower bounds; target >= 10)")
-    for tol, t in s["time_within"].items():
-        if t is not None:
-            print(f"  within {tol:g} of the library's cost after {t:.1f} s "
-                  f"(ratio {t / lib:.2f})")
+    for tol, tu in s["time_within"].items():
+        if tu is not None:
+            print(f"  within {tol:g} of the library's cost after {tu[0]:.1f} s wall, "
+                  f"{tu[1]:.1f} s CPU (ratio {tu[0] / lib:.2f} wall, "
+                  f"{tu[1] / statistics.median(cpus):.2f} CPU)")
     print(f"load average after: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 

@@ -31,8 +31,11 @@ Recorded drops (:func:`fit_trajectory`)
         Levenberg-Marquardt on single shooting from the estimated release: each iteration is
         one IDAS integration of the compiled compact DAE with its forward sensitivities to the
         ~13 unknowns (J = dh/dx S), each trial step one plain integration.  The problem is
-        least squares, so J^T J needs only these first derivatives.  Measured on the issue's
-        case (3 s, 300 samples, 41 strips): 5 iterations, 9.5 s CPU (benchmarks/bench_fit.py).
+        least squares, so J^T J needs only these first derivatives; loose sensitivities
+        (``SENS_RTOL_LOOSE``) steer it far from the minimum, tight ones (``SENS_RTOL``) take the
+        convergence decisions and give the covariance.  Measured on the issue's case (3 s, 300
+        samples, 41 strips): 5 iterations, ~6 s CPU with the compiled code cached
+        (benchmarks/bench_fit.py, docs/fit.md).
     ``"collocation"``
         :class:`eqsolve.trajopt.TrajectoryProblem`, Radau IIA collocation on a ``MESH_STEP_S``
         mesh with IPOPT and the exact Hessian; warm start from a :func:`eqsolve.simulate.simulate`

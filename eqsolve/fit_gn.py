@@ -31,9 +31,14 @@ exact one is block lower triangular with the second derivatives below the diagon
 block-diagonal Newton iteration still converges (the nominal block is exact and the sensitivity
 rows are linear in S) -- the simultaneous corrector of Maly & Petzold (1996) with IDAS's own
 staggered-corrector simplification.  The linear solves are then ns + 1 independent sparse
-factorisations of the nominal size, not one dense solve of (13 + N)(ns + 1) unknowns.  All
-states, sensitivities included, enter IDAS's error test, so the sensitivities are accurate to
-the integration tolerance.
+factorisations of the nominal size, not one dense solve of (13 + N)(ns + 1) unknowns.  With
+``sens_atol`` unset all states, sensitivities included, enter IDAS's error test; the drop fit
+(:mod:`eqsolve.fit`) takes the sensitivities out of it (``sens_atol`` = 1e6), so that the steps
+are the nominal trajectory's at ``sens_rtol`` and the sensitivities as accurate as those steps
+make them (tests/test_fit_gn.py checks the fit's J against finite differences).  The model's
+parameters enter as ``pg`` = [p; geometry(p)] (the parameter-only geometry computed once per
+integration, :meth:`SamaraModel.extended_params`, the DAE :func:`eqsolve.simulate.simulate`
+compiles and caches) with f_theta = f_pg dpg/dtheta, dpg/dtheta a numeric matrix passed with pg.
 
 The iteration
 -------------
@@ -43,7 +48,13 @@ scaling D = diag(J^T J) on the unknowns in the tangent space of their equality c
 solves (J_N^T J_N + mu D) e = -J_N^T r with J_N = J N, N a null-space basis of the constraints'
 Jacobian, and the trial point v + N e is pulled back onto the constraints (minimum-norm Newton
 steps on the quaternion).  A trial point costs one plain integration; an accepted one, one
-sensitivity integration.  Converged when the predicted decrease of the cost falls below
+sensitivity integration.  Far from the minimum the sensitivity integration is loose
+(``Propagator.sens_rtol_loose``): J only steers the step there, and a J of relative error eps
+moves the step by ~eps of itself, which costs no iterations while the iteration's own rate is
+slower than eps.  Every convergence decision is taken on a tight J: a convergence reached on a
+loose one is confirmed at that point on a tight one (the undamped step then promising no more
+than ``ftol`` x (1 + cost)) or the iteration goes on, tight; and once the last two steps' rate
+says the next step will pass the test, its J is computed tight.  Converged when the predicted decrease of the cost falls below
 ``ftol`` x (1 + cost) (default 1e-6: the cost is not known better than that at rtol 1e-8,
 and the step left is then ~1e-3 standard errors) or the step below ``xtol`` relative to the
 unknowns' scales.  The covariance uses the J of the last iterate but one (the last step is that

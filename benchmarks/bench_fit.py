@@ -17,11 +17,13 @@ parameters at 0.9 and 1.05 of their true values and the release tilted 18 deg at
   IDAS forward sensitivities of the compiled DAE, :mod:`eqsolve.fit_gn`) or ``--method
   collocation`` (Radau collocation, IPOPT, exact Hessian); its cost 0.5 sum r^2 is the target;
 * the reference: ``least_squares`` (trf, 2-point finite differences with relative step
-  ``--diff-step``, default 1e-6, ``x_scale='jac'``) over the same unknowns (the quaternion
+  ``--diff-step``, default 1e-5, ``x_scale='jac'``) over the same unknowns (the quaternion
   normalised inside the residual), each residual one IDAS ``simulate`` (rtol 1e-10, atol 1e-12,
   so that the differences are not integration noise: with scipy's default step 1.5e-8 and
-  rtol 1e-8 it stalls at a cost ~3x the library's); timed until its cost first reaches the library's
-  cost x (1 + 1e-3), or until ``--scipy-budget`` seconds (then the ratio is a lower bound).
+  rtol 1e-8 it stalls at a cost ~3x the library's; with step 1e-6 on the issue's case it stops
+  0.18 % above the library's cost, with 1e-5 it reaches it); timed until its cost first
+  reaches the library's cost x (1 + 1e-3), or until ``--scipy-budget`` seconds (then the
+  ratio is a lower bound).
 
 Prints the medians of ``--repeat`` library fits and the one least_squares run, their ratio
 (measured in this run), wall and CPU times (the process and the C compiler it waits for), the
@@ -100,7 +102,7 @@ def library_fit(m, d, x0g, theta_g, method="gauss-newton"):
     return f, 0.5 * float(np.sum(np.asarray(res.r) ** 2))
 
 
-def scipy_fit(m, idx, d, x0g, theta_g, target_cost, budget_s, diff_step=1e-6):
+def scipy_fit(m, idx, d, x0g, theta_g, target_cost, budget_s, diff_step=1e-5):
     from scipy.optimize import least_squares
 
     T = d.duration
@@ -158,7 +160,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1, help="library fits (median)")
     ap.add_argument("--scipy-budget", type=float, default=1800.0,
                     help="seconds before least_squares is stopped (ratio then a lower bound)")
-    ap.add_argument("--diff-step", type=float, default=1e-6,
+    ap.add_argument("--diff-step", type=float, default=1e-5,
                     help="least_squares' relative finite-difference step")
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--cold-cache", action="store_true",

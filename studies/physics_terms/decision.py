@@ -38,7 +38,7 @@ from pathlib import Path
 
 from dynamics.mass_properties import numeric_mass_properties, pitch_axis_chord_fraction
 from dynamics.physics import PRESETS
-from dynamics.seed import apply_overrides, load_seed
+from dynamics.seed import SeedError, apply_overrides, load_seed
 from eqsolve.simulate import SteadyDetector
 
 from .. import _output as io
@@ -116,7 +116,19 @@ def run_case(seed_name: str, physics: str, shift: float, cfg: dict) -> dict:
     from .__main__ import releases, run_variant
 
     t0 = time.perf_counter()
-    seed = shifted_seed(seed_name, shift, cfg["panels"])
+    try:
+        seed = shifted_seed(seed_name, shift, cfg["panels"])
+    except SeedError as exc:
+        # e.g. the palmatum's nut already sits on the leading edge: a COM 1 mm further forward
+        # needs the nut outside the wing.  Recorded as a case that cannot be built.
+        s = {c: None for c in SUMMARY_COLUMNS}
+        s.update(seed=seed_name, physics=physics, com_shift_mm=shift * 1e3,
+                 classification="not buildable", all_classes=str(exc), stable=False,
+                 release_outcomes="–", releases_reaching_root=0,
+                 releases_reaching_root_within_1m=0, releases_ending_above_3m_s=0,
+                 releases_failed=0, check_eq=False, check_rel=False, check_mass=None,
+                 wall_time_s=time.perf_counter() - t0)
+        return {"summary": s, "equilibria": [], "releases": []}
     mp = numeric_mass_properties(seed)
     pa = pitch_axis_chord_fraction(seed)
     rels = releases(cfg["releases"])
@@ -180,6 +192,14 @@ def _f(v, spec=".3g"):
     return format(v, spec)
 
 
+def _reach(s: dict) -> float:
+    """The largest height after which a release stayed within 1 % of the reported root, shown
+    only when that root is an autorotation (a release settling into a reported dart is not a
+    release reaching the autorotation)."""
+    return (_nan(s["reach_height_max_m"]) if s["classification"] == "autorotation"
+            else math.nan)
+
+
 def _mark(v) -> str:
     return "–" if v is None else ("yes" if v else "**no**")
 
@@ -207,7 +227,7 @@ def markdown(summaries: list[dict], cfg: dict) -> str:
                 f"{_f(_nan(s['pitch_angle_deg']), '.2g')} | "
                 f"{_f(_nan(s['stability_margin_1_s']), '.2g')} | {s['release_outcomes']} | "
                 f"{s['releases_reaching_root_within_1m']} | "
-                f"{_f(_nan(s['reach_height_max_m']), '.2f')} | "
+                f"{_f(_reach(s), '.2f')} | "
                 f"{_f(_nan(s['max_final_descent_m_s']))} | "
                 f"{_f(_nan(s['mass_doubling_factor']))} | {_mark(s['check_eq'])} | "
                 f"{_mark(s['check_rel'])} | {_mark(s['check_mass'])} |")
@@ -215,8 +235,9 @@ def markdown(summaries: list[dict], cfg: dict) -> str:
     if shifts:
         head = " | ".join(f"{d * 1e3:+.1f} mm" for d in sorted(shifts))
         lines += ["", "### Robustness: the COM moved along the chord (+ aft)", "",
-                  "Each cell: root V (m/s) / coning (°) / stable, releases within 1 m of 5, "
-                  "largest reach height (m), checks eq·rel·mass (y = met, n = not, – = n/a).", "",
+                  "Each cell: autorotation root V (m/s) / coning (°) / stable; releases (of 5) that "
+                  "reach it / that reach it within 1 m, the largest height after which a release stayed "
+                  "within 1 % (m; – if none did); checks eq·rel·mass (y = met, n = not, – = n/a).", "",
                   f"| seed | physics | 0 mm | {head} | robust (eq, rel, mass) |",
                   "|---|---|---|" + "---|" * len(shifts) + "---|"]
         for sd in seeds:
@@ -230,19 +251,74 @@ def markdown(summaries: list[dict], cfg: dict) -> str:
                         continue
                     yn = "".join("–" if s[c] is None else ("y" if s[c] else "n")
                                  for c in ("check_eq", "check_rel", "check_mass"))
+                    if s["classification"] == "not buildable":
+                        cells.append("not buildable (nut outside the wing)")
+                        continue
                     root = ("no autorotation" if s["classification"] != "autorotation" else
                             f"{_f(_nan(s['descent_speed_m_s']))} / "
                             f"{_f(_nan(s['coning_angle_deg']), '.3g')}° / "
                             f"{'stable' if s['stable'] else 'unstable'}")
-                    cells.append(f"{root}; {s['releases_reaching_root_within_1m']}, "
-                                 f"{_f(_nan(s['reach_height_max_m']), '.2f')} m; {yn}")
+                    n_reach = (s["releases_reaching_root"]
+                               if s["classification"] == "autorotation" else 0)
+                    cells.append(f"{root}; {n_reach}/{s['releases_reaching_root_within_1m']}, "
+                                 f"{_f(_reach(s), '.2f')} m; {yn}")
                 done = [s for s in all_s if s is not None]
                 rob = ("incomplete" if len(done) < len(all_s) else ", ".join(
                     "–" if any(s[c] is None for s in done) else
                     ("yes" if all(s[c] for s in done) else "no")
                     for c in ("check_eq", "check_rel", "check_mass")))
                 lines.append(f"| {sd} | {ph} | " + " | ".join(cells) + f" | {rob} |")
+    lines += ["", *done_when(by, seeds, phys, shifts)]
     return "\n".join(lines) + "\n"
+
+
+def _stable_auto(s) -> bool:
+    return s is not None and s["classification"] == "autorotation" and bool(s["stable"])
+
+
+def done_when(by: dict, seeds, phys, shifts) -> list[str]:
+    """Issue 15's Done-when items per configuration (physics x mahogany anatomy; the palmatum
+    under the same physics)."""
+    aft = sorted(d * 1e3 for d in shifts if d > 0)
+    lines = ["### Done-when items per configuration", "",
+             "eq / rel / mass: the checks above at the seed file's COM; *COM shifts* counts the "
+             "COM positions (of those run) where the check holds; *aft bound*: the first aft "
+             "shift whose reported root is no longer a stable autorotation.", "",
+             "| mahogany seed | physics | eq | rel (≥ 4 of 5 ≤ 1 m) | mass ×2 | eq at COM shifts "
+             "| rel at COM shifts | aft bound within +1 mm | palmatum eq | palmatum rel "
+             "| palmatum mass ×2 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for sd in seeds:
+        if sd == "palmatum":
+            continue
+        for ph in phys:
+            b = by.get((sd, ph, 0.0))
+            if b is None:
+                continue
+            runs = [by.get((sd, ph, round(d, 3))) for d in [0.0] + sorted(d * 1e3 for d in shifts)]
+            runs = [s for s in runs if s is not None]
+            n_eq = sum(bool(s["check_eq"]) for s in runs)
+            n_rel = sum(bool(s["check_rel"]) for s in runs)
+            bound = "–"
+            if _stable_auto(b):
+                bound = "not found"
+                for d in aft:
+                    s = by.get((sd, ph, round(d, 3)))
+                    if s is not None and not _stable_auto(s):
+                        bound = f"yes, at +{d:.1f} mm ({s['classification']}"
+                        bound += ", unstable)" if s["classification"] == "autorotation" else ")"
+                        break
+            pm = by.get(("palmatum", ph, 0.0))
+            pcols = (["–"] * 3 if pm is None else
+                     [_mark(pm["check_eq"]), _mark(pm["check_rel"]),
+                      _mark(pm["check_mass"]) + ("" if _stable_auto(pm) or pm["check_mass"] is None
+                                                 else " (unstable root)")])
+            mass = _mark(b["check_mass"]) + ("" if _stable_auto(b) or b["check_mass"] is None
+                                             else " (unstable root)")
+            lines.append(f"| {sd} | {ph} | {_mark(b['check_eq'])} | {_mark(b['check_rel'])} | "
+                         f"{mass} | {n_eq} of {len(runs)} | "
+                         f"{n_rel} of {len(runs)} | {bound} | " + " | ".join(pcols) + " |")
+    return lines
 
 
 def assemble(out: Path, cfg: dict, inputs: dict) -> list[dict]:
@@ -270,12 +346,14 @@ def assemble(out: Path, cfg: dict, inputs: dict) -> list[dict]:
 
 
 def run(out: Path, quick: bool, panels: int | None = None, shard: str | None = None,
-        assemble_only: bool = False) -> list[dict]:
+        assemble_only: bool = False, base_only: bool = False) -> list[dict]:
     from .__main__ import releases
 
     cfg = dict(QUICK if quick else FULL)
     if panels:
         cfg["panels"] = panels
+    if base_only:
+        cfg["shifts"] = (0.0,)
     inputs = {"seeds": list(cfg.get("seeds", SEEDS)), "physics": {
         p: PRESETS[p].describe() for p in cfg.get("physics", PHYSICS)},
         "com_shifts_m": list(cfg.get("shifts", COM_SHIFTS_M)),
@@ -322,8 +400,10 @@ def main(argv=None) -> int:
                         "once without it (or with --assemble) to write the tables")
     p.add_argument("--assemble", action="store_true",
                    help="only write the tables from the cases already in OUT/cases")
+    p.add_argument("--base-only", action="store_true",
+                   help="only the COM of the seed files (no shifts), e.g. at 41 panels")
     args = p.parse_args(argv)
-    run(args.out, args.quick, args.panels, args.shard, args.assemble)
+    run(args.out, args.quick, args.panels, args.shard, args.assemble, args.base_only)
     return 0
 
 

@@ -130,6 +130,8 @@ GRID_SPIN_FACTORS = (1.0, -1.0, 0.02)
 GRID_CONING_DEG = (-30.0, 0.0, 30.0, 60.0)
 GRID_PITCH_DEG = (-60.0, -20.0, 20.0, 60.0)
 GRID_PANELS = 41
+#: theta of the edge-on starts (:meth:`EquilibriumProblem.dart_starts`): the wing plane vertical
+DART_THETA_DEG = -90.0
 #: the exhaustive search (``thorough=True``, ``samara solve --thorough``): descent x spin (in
 #: units of the momentum-theory scales; 0.02 ~ no spin) x coning x pitch, every start deflated
 DENSE_DESCENT_FACTORS = (0.5, 1.0, 2.0, 4.0)
@@ -976,6 +978,17 @@ class EquilibriumProblem:
                 for fv in GRID_DESCENT_FACTORS for fo in GRID_SPIN_FACTORS
                 for c in GRID_CONING_DEG for t in GRID_PITCH_DEG]
 
+    def dart_starts(self) -> list:
+        """Starts on the edge-on subspace (``DART_*``): the wing plane vertical (theta = -90
+        deg, n_up_b . z_b = 0), no spin, coning ``GRID_CONING_DEG`` x descent
+        ``GRID_DESCENT_FACTORS``, 8 starts.  A non-spinning edge-on state has the flow in the
+        wing plane; on a model with mirror symmetry about it the residual keeps that symmetry
+        (v_z = 0, omega = 0 stay zero under Newton), so Newton works on the reduced system of
+        an edge-on dart, whose basin in the full unknowns the attitude grid rarely reaches
+        (0.4.0: 1 of the 96 grid starts at 21 panels, none at 25)."""
+        return [self.guess(fv * self.V_s, 0.0, c, DART_THETA_DEG)
+                for fv in GRID_DESCENT_FACTORS for c in GRID_CONING_DEG]
+
     def dense_starts(self) -> list:
         """The exhaustive start set of ``solve(thorough=True)``: descent x spin x coning x pitch
         (``DENSE_*``), 1568 starts."""
@@ -1090,7 +1103,8 @@ class EquilibriumProblem:
                     converged_from.append(u0)
 
         # deflated again only where a new root was found (tens of grid starts reach each root)
-        from_batch(self.grid_starts(), deflate_known=False, coarse=self.n > GRID_PANELS)
+        from_batch(self.grid_starts() + self.dart_starts(), deflate_known=False,
+                   coarse=self.n > GRID_PANELS)
         if use_map:
             for u_s0 in self.map_roots(p):
                 u_h = self.homotopy(u_s0, p)

@@ -130,8 +130,11 @@ GRID_SPIN_FACTORS = (1.0, -1.0, 0.02)
 GRID_CONING_DEG = (-30.0, 0.0, 30.0, 60.0)
 GRID_PITCH_DEG = (-60.0, -20.0, 20.0, 60.0)
 GRID_PANELS = 41
-#: theta of the edge-on starts (:meth:`EquilibriumProblem.dart_starts`): the wing plane vertical
-DART_THETA_DEG = -90.0
+#: theta of the edge-on starts (:meth:`EquilibriumProblem.edge_on_starts`): the wing plane
+#: vertical, where the darts lie (their mirror twins at +90 deg are the same states)
+EDGE_ON_THETA_DEG = -90.0
+#: spins of the spinning edge-on starts (x the momentum-theory spin), for the steep dives
+EDGE_ON_SPIN_FACTORS = (1.0, -1.0)
 #: the exhaustive search (``thorough=True``, ``samara solve --thorough``): descent x spin (in
 #: units of the momentum-theory scales; 0.02 ~ no spin) x coning x pitch, every start deflated
 DENSE_DESCENT_FACTORS = (0.5, 1.0, 2.0, 4.0)
@@ -978,16 +981,19 @@ class EquilibriumProblem:
                 for fv in GRID_DESCENT_FACTORS for fo in GRID_SPIN_FACTORS
                 for c in GRID_CONING_DEG for t in GRID_PITCH_DEG]
 
-    def dart_starts(self) -> list:
-        """Starts on the edge-on subspace (``DART_*``): the wing plane vertical (theta = -90
-        deg, n_up_b . z_b = 0), no spin, coning ``GRID_CONING_DEG`` x descent
-        ``GRID_DESCENT_FACTORS``, 8 starts.  A non-spinning edge-on state has the flow in the
-        wing plane; on a model with mirror symmetry about it the residual keeps that symmetry
-        (v_z = 0, omega = 0 stay zero under Newton), so Newton works on the reduced system of
-        an edge-on dart, whose basin in the full unknowns the attitude grid rarely reaches
-        (0.4.0: 1 of the 96 grid starts at 21 panels, none at 25)."""
-        return [self.guess(fv * self.V_s, 0.0, c, DART_THETA_DEG)
-                for fv in GRID_DESCENT_FACTORS for c in GRID_CONING_DEG]
+    def edge_on_starts(self, spinning: bool) -> list:
+        """Starts with the wing plane vertical (theta = ``EDGE_ON_THETA_DEG``, n_up_b . z_b = 0),
+        a pitch the grid's |theta| <= 60 deg never reaches, at the grid's descents and conings
+        (``GRID_DESCENT_FACTORS`` x ``GRID_CONING_DEG``); no spin (8 starts) or, ``spinning``,
+        spin ``EDGE_ON_SPIN_FACTORS`` (16 starts).  The edge-on darts lie on this plane with no
+        spin (the flow is in the wing plane and, on a model with mirror symmetry about it,
+        v_z = 0 and omega = 0 stay zero under Newton, which then solves the dart's reduced
+        system), and steep dives lie near it (0.4.0 reference seed: theta = -85.6 deg at
+        8.75 m/s).  Of the 96 grid starts one reached a dart at 21 strips, none at 25, and none
+        the dive at any strip count."""
+        spins = EDGE_ON_SPIN_FACTORS if spinning else (0.0,)
+        return [self.guess(fv * self.V_s, fo * self.Om_s, c, EDGE_ON_THETA_DEG)
+                for fv in GRID_DESCENT_FACTORS for fo in spins for c in GRID_CONING_DEG]
 
     def dense_starts(self) -> list:
         """The exhaustive start set of ``solve(thorough=True)``: descent x spin x coning x pitch
@@ -1103,8 +1109,12 @@ class EquilibriumProblem:
                     converged_from.append(u0)
 
         # deflated again only where a new root was found (tens of grid starts reach each root)
-        from_batch(self.grid_starts() + self.dart_starts(), deflate_known=False,
-                   coarse=self.n > GRID_PANELS)
+        from_batch(self.grid_starts() + self.edge_on_starts(spinning=False),
+                   deflate_known=False, coarse=self.n > GRID_PANELS)
+        # on the full model at any strip count: the steep dive's basin moves with it (the
+        # reference seed's dive is reached from these starts at 21, 41 and 101 strips, not
+        # at the grid's coarse 25)
+        from_batch(self.edge_on_starts(spinning=True), deflate_known=False)
         if use_map:
             for u_s0 in self.map_roots(p):
                 u_h = self.homotopy(u_s0, p)

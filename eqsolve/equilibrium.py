@@ -66,6 +66,13 @@ valleys of attitude.  Two families of starts are used, both documented and deter
 5. *Edge-on dart pairs*: a non-spinning root with the wing plane vertical has the flow in the wing
    plane, where the strip loads are odd in the velocity; Newton from the reversed state (v_b and
    n_up_b negated) finds its partner, whose basin the grid rarely reaches.
+6. *Edge-on starts* (:meth:`EquilibriumProblem.edge_on_starts`, 24 starts): the wing plane
+   vertical (theta = -90 deg, beyond the grid's |theta| <= 60 deg) at the grid's descents and
+   conings; no spin (8 starts, with the grid: the darts lie on this plane) and spin +-1 x the
+   momentum-theory spin (16 starts, always on the full model: steep dives lie near the plane,
+   e.g. the reference seed's 8.75 m/s dive at theta = -85.6 deg, and their narrow basins move
+   with the strip count).  0.4.0's grid reached a dart from 1 of its 96 starts at 21 strips,
+   from none at 25 (the coarse model of a 101-strip seed), and the dive from none.
 
 ``solve(thorough=True)`` (``samara solve --thorough``) adds 1568 dense starts (descent x spin x
 coning x pitch); it is the reference the default multistart's recall is measured against
@@ -1009,7 +1016,8 @@ class EquilibriumProblem:
         passes the independent DAE check, classified, realistic one first.
 
         Starts, in order: ``extra_starts`` and the momentum-theory starts (Newton, then IPOPT if
-        Newton finds no root in the bounds), the coarse attitude grid (Newton), the attitude map's
+        Newton finds no root in the bounds), the coarse attitude grid with the non-spinning
+        edge-on starts (Newton), the spinning edge-on starts (Newton), the attitude map's
         brackets carried through the induction homotopy (Newton, then IPOPT); the reversed
         partner of every edge-on dart; then deflation from every momentum, extra and map start
         that converged and every grid start that found a new root: Newton on the deflated

@@ -20,7 +20,7 @@ import pytest
 from dynamics.model import SamaraModel
 from dynamics.seed import apply_overrides, load_seed
 from eqsolve.equilibrium import (CHECK_TOL, SPIN_MAX, V_MAX, V_MIN, EquilibriumProblem,
-                                 _same_root)
+                                 _same_root, classify)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _root_population import maple_table, population  # noqa: E402
@@ -164,6 +164,36 @@ def test_deflation_finds_a_different_root_from_the_same_start():
         assert not _same_root(prob.describe(c2), first)
         found += 1
     assert found >= 1
+
+
+def test_multistart_returns_the_fast_roots_newton_finds_from_known_starts():
+    """Two formulations of "the roots of the reference seed": the default multistart, and
+    targeted Newton on the same equations from known starts, the roots of 0.2.0's default
+    (``default_0.2``, whose BEM regularisations do not vanish at operating points).  0.4.0's
+    multistart missed the 8.75 m/s steep dive and both edge-on darts at 101 strips (and the dive
+    at 21 and 41) although Newton from 0.2.0's roots converges to them.  At 41 strips (the
+    largest on which the grid runs on the full model; 101 strips take several times longer),
+    every fast root (descent above 3 m/s) that Newton reaches must be among the multistart's."""
+    seed = dataclasses.replace(load_seed("mahogany_reference"), panels=41)
+    old = EquilibriumProblem(SamaraModel(seed, "default_0.2")).solve(stability=False)
+    prob = EquilibriumProblem(SamaraModel(seed, "default"))
+    targeted = []
+    for e in old.equilibria:
+        u, rn = prob.newton(e.unknowns, max_iter=40, tol=1e-13)
+        c = prob.canonical(u) if rn <= 1e-9 else None
+        if c is None or prob.bounds_violation(c):
+            continue
+        f = prob.describe(c)
+        if f.descent_speed_m_s > 3.0 and not any(_same_root(f, g) for g in targeted):
+            targeted.append(f)
+    kinds = sorted(classify(f) for f in targeted)
+    # not vacuous: Newton reaches the steep dive and the two darts (mirror-image pair)
+    assert kinds.count("dart") == 2 and "steep_dive" in kinds, kinds
+    res = prob.solve(stability=False)
+    _assert_reported_roots_are_roots(prob, res)
+    missed = [(f.descent_speed_m_s, f.spin_rate_rad_s, f.coning_angle_deg) for f in targeted
+              if not any(_same_root(f, e, rtol=1e-6) for e in res.equilibria)]
+    assert not missed, missed
 
 
 #: spin (rad/s) below which a root does not spin (a dart); the recall is reported for both kinds

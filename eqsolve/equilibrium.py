@@ -66,10 +66,11 @@ valleys of attitude.  Two families of starts are used, both documented and deter
 5. *Edge-on dart pairs*: a non-spinning root with the wing plane vertical has the flow in the wing
    plane, where the strip loads are odd in the velocity; Newton from the reversed state (v_b and
    n_up_b negated) finds its partner, whose basin the grid rarely reaches.
-6. *Edge-on starts* (:meth:`EquilibriumProblem.edge_on_starts`, 24 starts): the wing plane
-   vertical (theta = -90 deg, beyond the grid's |theta| <= 60 deg) at the grid's descents and
-   conings; no spin (8 starts, with the grid: the darts lie on this plane) and spin +-1 x the
-   momentum-theory spin (16 starts, always on the full model: steep dives lie near the plane,
+6. *Edge-on starts* (:meth:`EquilibriumProblem.edge_on_starts`, 16 starts): the wing plane
+   vertical (theta = -90 deg, beyond the grid's |theta| <= 60 deg) at the grid's conings; no
+   spin at the grid's descents (8 starts, with the grid: the darts lie on this plane) and spin
+   +-1 x the momentum-theory spin at the grid's fast descent (8 starts, always on the full
+   model: steep dives lie near the plane,
    e.g. the reference seed's 8.75 m/s dive at theta = -85.6 deg, and their narrow basins move
    with the strip count).  0.4.0's grid reached a dart from 1 of its 96 starts at 21 strips,
    from none at 25 (the coarse model of a 101-strip seed), and the dive from none.
@@ -990,17 +991,20 @@ class EquilibriumProblem:
 
     def edge_on_starts(self, spinning: bool) -> list:
         """Starts with the wing plane vertical (theta = ``EDGE_ON_THETA_DEG``, n_up_b . z_b = 0),
-        a pitch the grid's |theta| <= 60 deg never reaches, at the grid's descents and conings
-        (``GRID_DESCENT_FACTORS`` x ``GRID_CONING_DEG``); no spin (8 starts) or, ``spinning``,
-        spin ``EDGE_ON_SPIN_FACTORS`` (16 starts).  The edge-on darts lie on this plane with no
+        a pitch the grid's |theta| <= 60 deg never reaches, at the grid's conings
+        (``GRID_CONING_DEG``): no spin, at the grid's descents (``GRID_DESCENT_FACTORS``, 8
+        starts), or, ``spinning``, spin ``EDGE_ON_SPIN_FACTORS`` at the grid's fast descent
+        (its last factor, 4 starts each: a steep dive falls fast, above
+        ``classification.DIVE_SPEED_M_S``).  The edge-on darts lie on this plane with no
         spin (the flow is in the wing plane and, on a model with mirror symmetry about it,
         v_z = 0 and omega = 0 stay zero under Newton, which then solves the dart's reduced
         system), and steep dives lie near it (0.4.0 reference seed: theta = -85.6 deg at
         8.75 m/s).  Of the 96 grid starts one reached a dart at 21 strips, none at 25, and none
         the dive at any strip count."""
         spins = EDGE_ON_SPIN_FACTORS if spinning else (0.0,)
+        descents = GRID_DESCENT_FACTORS[-1:] if spinning else GRID_DESCENT_FACTORS
         return [self.guess(fv * self.V_s, fo * self.Om_s, c, EDGE_ON_THETA_DEG)
-                for fv in GRID_DESCENT_FACTORS for fo in spins for c in GRID_CONING_DEG]
+                for fv in descents for fo in spins for c in GRID_CONING_DEG]
 
     def dense_starts(self) -> list:
         """The exhaustive start set of ``solve(thorough=True)``: descent x spin x coning x pitch

@@ -25,10 +25,11 @@ from eqsolve.equilibrium import (CHECK_TOL, SPIN_MAX, V_MAX, V_MIN, EquilibriumP
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _root_population import maple_table, population  # noqa: E402
 
-#: recall floors of the slow test: the values measured on this population (21 panels, 33 seeds):
-#: spinning roots 84 of 90 = 0.933, all roots 177 of 191 = 0.927.  The issue's target (>= 0.99)
-#: is NOT met; these floors only guard against regressions of the default multistart
-RECALL_SPINNING, RECALL_ALL = 0.93, 0.92
+#: recall floors of the slow test, just below the values measured on this population (21 panels,
+#: 33 seeds, 23 Dec 2026, after the edge-on starts): spinning roots 81 of 90 = 0.900, all roots 182
+#: of 191 = 0.953.  The issue's target (>= 0.99) is NOT met; these floors only guard against
+#: regressions of the default multistart
+RECALL_SPINNING, RECALL_ALL = 0.89, 0.95
 
 #: maple-type seeds (narrow root, widest at 60 / 65 % span, 65 % nut) on which 0.2.0's multistart
 #: found no root at all ("no equilibrium converged", exit 1) although an autorotation exists
@@ -201,23 +202,22 @@ SPINNING = 1.0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "0.4.0: the BEM regularisations that vanish at operating points moved every default root "
-    "3-9 %; run on main after that change this test failed (the run was stopped before its "
-    "summary printed), against floors pinned at 0.2.0's measured recall (0.933 / 0.927 against "
-    "0.93 / 0.92). The recall must be re-measured on the new roots and the floors re-pinned "
-    "(open; issue 15's note lists it)"))
 def test_multistart_recall_against_dense_search():
     """Done-when of issue 12: the default multistart against the dense search (1568 more Newton
     starts over descent x spin x coning x pitch, deflated) over a population of >= 30 varied
     seeds; mirror twins are identified (``canonical``), only roots inside the documented bounds
     count, and every root of either search passes the independent DAE check.
 
-    Measured (21 panels, 33 seeds, 4-18 min on a shared 2-core machine): the default finds 177 of
-    the dense search's 191 roots (0.927) and 84 of its 90 spinning roots (0.933); it finds no root
-    the dense search misses.  The misses are 4 pairs of non-spinning edge-on darts and 6 spinning
-    roots (5 fast, 8.6-9.4 m/s; one 0.94 m/s reverse spin at -281 rad/s).  The issue's target,
-    >= 0.99, is not met; the asserted floors (``RECALL_*``) guard against regressions."""
+    Measured (21 panels, 33 seeds, 23 Dec 2026, 24 min at load 4-9 on a shared 2-core machine):
+    the default finds 182 of the dense search's 191 roots (0.953) and 81 of its 90 spinning
+    roots (0.900); it finds no root the dense search misses.  Before the edge-on starts
+    (0.4.0, whose BEM change moved every root) it found 176 (0.922) and 79 (0.878); 0.2.0 on its
+    own roots 177 of 191 and 84 of 90.  All 9 misses spin: 8 fast roots (8.4-9.5 m/s) with
+    the wing plane within 8 deg of vertical (|theta| 82-90 deg; 2 on the cambered seed) whose
+    spin or coning the edge-on starts do not reach, and one 0.95 m/s reverse spin at -283
+    rad/s.  The
+    issue's target, >= 0.99, is not met; the asserted floors (``RECALL_*``) guard against
+    regressions."""
     pop = population()
     assert len(pop) >= 30
     counts = {"all": [0, 0, 0], "spinning": [0, 0, 0]}  # dense, found by default, default only

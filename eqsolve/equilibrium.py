@@ -66,6 +66,14 @@ valleys of attitude.  Two families of starts are used, both documented and deter
 5. *Edge-on dart pairs*: a non-spinning root with the wing plane vertical has the flow in the wing
    plane, where the strip loads are odd in the velocity; Newton from the reversed state (v_b and
    n_up_b negated) finds its partner, whose basin the grid rarely reaches.
+6. *Edge-on starts* (:meth:`EquilibriumProblem.edge_on_starts`, 16 starts): the wing plane
+   vertical (theta = -90 deg, beyond the grid's |theta| <= 60 deg) at the grid's conings; no
+   spin at the grid's descents (8 starts, with the grid: the darts lie on this plane) and spin
+   +-1 x the momentum-theory spin at the grid's fast descent (8 starts, always on the full
+   model: steep dives lie near the plane,
+   e.g. the reference seed's 8.75 m/s dive at theta = -85.6 deg, and their narrow basins move
+   with the strip count).  0.4.0's grid reached a dart from 1 of its 96 starts at 21 strips,
+   from none at 25 (the coarse model of a 101-strip seed), and the dive from none.
 
 ``solve(thorough=True)`` (``samara solve --thorough``) adds 1568 dense starts (descent x spin x
 coning x pitch); it is the reference the default multistart's recall is measured against
@@ -130,6 +138,11 @@ GRID_SPIN_FACTORS = (1.0, -1.0, 0.02)
 GRID_CONING_DEG = (-30.0, 0.0, 30.0, 60.0)
 GRID_PITCH_DEG = (-60.0, -20.0, 20.0, 60.0)
 GRID_PANELS = 41
+#: theta of the edge-on starts (:meth:`EquilibriumProblem.edge_on_starts`): the wing plane
+#: vertical, where the darts lie (their mirror twins at +90 deg are the same states)
+EDGE_ON_THETA_DEG = -90.0
+#: spins of the spinning edge-on starts (x the momentum-theory spin), for the steep dives
+EDGE_ON_SPIN_FACTORS = (1.0, -1.0)
 #: the exhaustive search (``thorough=True``, ``samara solve --thorough``): descent x spin (in
 #: units of the momentum-theory scales; 0.02 ~ no spin) x coning x pitch, every start deflated
 DENSE_DESCENT_FACTORS = (0.5, 1.0, 2.0, 4.0)
@@ -1053,6 +1066,23 @@ class EquilibriumProblem:
                 for fv in GRID_DESCENT_FACTORS for fo in GRID_SPIN_FACTORS
                 for c in GRID_CONING_DEG for t in GRID_PITCH_DEG]
 
+    def edge_on_starts(self, spinning: bool) -> list:
+        """Starts with the wing plane vertical (theta = ``EDGE_ON_THETA_DEG``, n_up_b . z_b = 0),
+        a pitch the grid's |theta| <= 60 deg never reaches, at the grid's conings
+        (``GRID_CONING_DEG``): no spin, at the grid's descents (``GRID_DESCENT_FACTORS``, 8
+        starts), or, ``spinning``, spin ``EDGE_ON_SPIN_FACTORS`` at the grid's fast descent
+        (its last factor, 4 starts each: a steep dive falls fast, above
+        ``classification.DIVE_SPEED_M_S``).  The edge-on darts lie on this plane with no
+        spin (the flow is in the wing plane and, on a model with mirror symmetry about it,
+        v_z = 0 and omega = 0 stay zero under Newton, which then solves the dart's reduced
+        system), and steep dives lie near it (0.4.0 reference seed: theta = -85.6 deg at
+        8.75 m/s).  Of the 96 grid starts one reached a dart at 21 strips, none at 25, and none
+        the dive at any strip count."""
+        spins = EDGE_ON_SPIN_FACTORS if spinning else (0.0,)
+        descents = GRID_DESCENT_FACTORS[-1:] if spinning else GRID_DESCENT_FACTORS
+        return [self.guess(fv * self.V_s, fo * self.Om_s, c, EDGE_ON_THETA_DEG)
+                for fv in descents for fo in spins for c in GRID_CONING_DEG]
+
     def dense_starts(self) -> list:
         """The exhaustive start set of ``solve(thorough=True)``: descent x spin x coning x pitch
         (``DENSE_*``), 1568 starts."""
@@ -1067,7 +1097,8 @@ class EquilibriumProblem:
         passes the independent DAE check, classified, realistic one first.
 
         Starts, in order: ``extra_starts`` and the momentum-theory starts (Newton, then IPOPT if
-        Newton finds no root in the bounds), the coarse attitude grid (Newton), the attitude map's
+        Newton finds no root in the bounds), the coarse attitude grid with the non-spinning
+        edge-on starts (Newton), the spinning edge-on starts (Newton), the attitude map's
         brackets carried through the induction homotopy (Newton, then IPOPT); the reversed
         partner of every edge-on dart; then deflation from every momentum, extra and map start
         that converged and every grid start that found a new root: Newton on the deflated
@@ -1167,7 +1198,12 @@ class EquilibriumProblem:
                     converged_from.append(u0)
 
         # deflated again only where a new root was found (tens of grid starts reach each root)
-        from_batch(self.grid_starts(), deflate_known=False, coarse=self.n > GRID_PANELS)
+        from_batch(self.grid_starts() + self.edge_on_starts(spinning=False),
+                   deflate_known=False, coarse=self.n > GRID_PANELS)
+        # on the full model at any strip count: the steep dive's basin moves with it (the
+        # reference seed's dive is reached from these starts at 21, 41 and 101 strips, not
+        # at the grid's coarse 25)
+        from_batch(self.edge_on_starts(spinning=True), deflate_known=False)
         if use_map:
             for u_s0 in self.map_roots(p):
                 u_h = self.homotopy(u_s0, p)

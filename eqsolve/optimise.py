@@ -33,9 +33,13 @@ cost ~10 s of a 14 s optimisation at 41 strips, and the quasi-Newton run reaches
 (0.9953 m/s at margin 2 on the reference seed) in 21 iterations and 4.4 s; where it does not
 converge, :func:`optimise` retries the round with the exact Hessian.  The problem is not
 convex: different starts can end in different local optima, so :func:`optimise` optimises from
-the seed's own root and from the best stable cell of a coarse grid and keeps the better optimum
-(on the reference seed at margin 0.5 the seed's start alone stopped 0.10 m/s above the 25 x 25
-grid's best cell).
+the seed's own root and from the best valid cell of each feasible window of a start grid (valid
+cells that are grid neighbours form one window; at most :data:`MAX_START_WINDOWS`, best first)
+and keeps the best optimum; ``DesignResult.multistart`` says from how many starts.  It is the best
+of those local optima, not a proven global one (on the reference seed at margin 0.5 the seed's
+start alone stopped 0.10 m/s above the 25 x 25 grid's best cell; with nut.com = [0.002, 0.023]
+over nut.position[1] the old 5-cell grid's one start ended at 1.24 m/s while a second stable
+window of the same branch reaches 0.80 m/s).
 
 Requirements applied by default (:func:`optimise`)
 --------------------------------------------------
@@ -121,6 +125,13 @@ from .errors import InvalidInput
 
 RATE_SCALE = 10.0  # 1/s, time scale of the eigenvalue equations
 MODE_WINDOW = math.inf  # 1/s: modes within this of the margin enter the NLP at the start (all)
+#: cells of the start grid (:meth:`DesignProblem.stable_start`): 64 in 1-D, 8 x 8 in 2-D,
+#: 4 x 4 x 4 in 3-D.  On the reference seed (nut.com = [0.002, 0.023], nut.position[1]) the
+#: stable window that holds the slowest autorotation is 0.05 of the box wide; the 5 cells the grid
+#: had in 1-D missed it (issue: optimiser local optimum), 64 put 3 cells in it.
+START_GRID_POINTS = 64
+#: at most this many feasible windows of the start grid are optimised from (best first)
+MAX_START_WINDOWS = 4
 
 #: stability margin (1/s) required when the caller gives no ``stability_margin`` constraint
 DEFAULT_MARGIN = 0.1
@@ -168,6 +179,9 @@ class DesignResult:
     #: one message for the NaN/Inf warnings of the solver ("" if none), and the raw lines
     numerical_message: str = ""
     solver_messages: list = field(default_factory=list, repr=False)
+    #: the starts optimised from (the optimum is the best of their local optima, module doc):
+    #: ``starts``, ``start_names``, ``grid_windows_found``/``_used``, ``end_points_passing_checks``
+    multistart: dict = field(default_factory=dict)
 
     @property
     def classification(self) -> str:
@@ -450,25 +464,32 @@ class DesignProblem:
     def p_of_d(self, d) -> np.ndarray:
         return np.array(self._pf(d)).ravel()
 
-    def stable_start(self, u0, n_per_dim=5, max_points=125, record=None):
-        """A start that satisfies the stability requirement: a coarse grid over the design box,
-        each point reached from the seed's root by warm-started Newton marches; the point with
-        the best objective among those with margin >= the required one (and, with
-        ``require_class``, of that class) -- None if none.  Returns (merit, d, u).
+    def stable_start(self, u0, n_per_dim=None, max_points=START_GRID_POINTS, record=None,
+                     windows=None):
+        """A start that satisfies the stability requirement: a grid over the design box (0.02 ..
+        0.98 of each scaled range; ``n_per_dim`` cells a dimension, by default as many as
+        ``max_points`` allows, at least 2), each point reached from the seed's root by
+        warm-started Newton marches; the point with the best objective among those with margin
+        >= the required one (and, with ``require_class``, of that class) -- None if none.
+        Returns (merit, d, u).
 
         ``record``, a list, receives one dict per grid cell in order: ``d`` (scaled design),
         ``u`` (the root reached, or None) and ``stability`` (its
         :class:`~eqsolve.stability.StabilityResult`, or None where the cell was filtered out
-        before the eigenvalues)."""
+        before the eigenvalues).  ``windows``, a list, receives the grid's feasible windows
+        (valid cells that are grid neighbours -- one index apart along one axis -- form one
+        window), each as the (merit, d, u) of its best cell, best window first."""
         from .stability import linear_stability
 
         nd = self.nd
-        n1 = max(2, min(n_per_dim, int(round(max_points ** (1.0 / nd)))))
+        n1 = (int(n_per_dim) if n_per_dim is not None
+              else max(2, int(round(max_points ** (1.0 / nd)))))
         axes = [np.linspace(0.02, 0.98, n1)] * nd
+        idx = np.array(np.meshgrid(*[np.arange(n1)] * nd, indexing="ij")).reshape(nd, -1).T
         grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(nd, -1).T
         d0 = np.clip((self.p0[self.idx] - self.lo) / self.scale, 0, 1)
-        best = None
-        for dd in grid:
+        valid = {}  # grid index tuple -> (merit, d, u)
+        for ij, dd in zip(idx, grid):
             u = march_root(self.prob, lambda *x: self.p_of_d(np.array(x)), u0, d0, dd)
             cell = {"d": np.array(dd, float), "u": u, "stability": None}
             if record is not None:
@@ -488,9 +509,11 @@ class DesignProblem:
             val = self.merit(dd, u)
             if not math.isfinite(val):
                 continue
-            if best is None or val < best[0]:
-                best = (val, dd, u)
-        return best
+            valid[tuple(int(i) for i in ij)] = (val, dd, u)
+        found = _windows(valid)
+        if windows is not None:
+            windows.extend(found)
+        return found[0] if found else None
 
     def merit(self, d, u) -> float:
         """The NLP objective (minimised) at scaled design ``d`` and unknowns ``u``."""
@@ -576,6 +599,29 @@ class DesignProblem:
         return r
 
 
+def _windows(valid: dict) -> list:
+    """The best cell (merit, d, u) of each connected set of valid grid cells (``valid``: grid
+    index tuple -> (merit, d, u); neighbours are one index apart along one axis), best first."""
+    seen, out = set(), []
+    for start in valid:
+        if start in seen:
+            continue
+        seen.add(start)
+        todo, best = [start], valid[start]
+        while todo:
+            c = todo.pop()
+            if valid[c][0] < best[0]:
+                best = valid[c]
+            for ax in range(len(c)):
+                for step in (-1, 1):
+                    nb = c[:ax] + (c[ax] + step,) + c[ax + 1:]
+                    if nb in valid and nb not in seen:
+                        seen.add(nb)
+                        todo.append(nb)
+        out.append(best)
+    return sorted(out, key=lambda w: w[0])
+
+
 def _default_bounds(seed, name, v0):
     if name == "nut.position[0]":
         return (0.0, seed.planform.max_chord)
@@ -614,8 +660,8 @@ def optimise(prob: EquilibriumProblem, u0, vary, *, grid_start=True,
     no stability requirement); ``require_class`` is the class the start and the end point must
     have (None: no class requirement).  Starts: the seed's own root ``u0`` when it meets the
     requirements, and (with a stability requirement, ``grid_start``, and always when the seed's
-    root does not meet them) the best valid cell of the coarse grid of
-    :meth:`DesignProblem.stable_start`.  The problem is not convex, so each start is optimised
+    root does not meet them) the best valid cell of each feasible window (at most
+    :data:`MAX_START_WINDOWS`) of the grid of :meth:`DesignProblem.stable_start`.  The problem is not convex, so each start is optimised
     and the best end point that passes the checks is returned; when none passes, the returned
     result has ``success=False``, its ``reasons``, and the best valid start as ``best_known``.
     Raises RuntimeError when there is no valid start.  Returns the result and a log of the
@@ -656,12 +702,15 @@ def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
         starts.append(("seed", seed_pt, d_seed))
     else:
         log.append({"round": "seed start rejected", "reasons": why_not})
+    windows = []
     if (D.margin is not None and grid_start) or not starts:
-        st = D.stable_start(u0)
-        if st is not None:
-            gpt = D.point(st[1], st[2], status="start: best valid cell of the coarse grid")
-            starts.append(("grid", gpt, st[1]))
-            log.append({"round": "stable start", "design_scaled": st[1].tolist()})
+        D.stable_start(u0, windows=windows)
+        for k, (_, dw, uw) in enumerate(windows[:MAX_START_WINDOWS]):
+            gpt = D.point(dw, uw, status="start: best valid cell of the coarse grid" if k == 0
+                          else f"start: best valid cell of window {k + 1} of the coarse grid")
+            starts.append(("grid" if k == 0 else f"grid window {k + 1}", gpt, dw))
+            log.append({"round": "stable start", "window": k + 1, "windows": len(windows),
+                        "design_scaled": np.asarray(dw).tolist(), "objective": gpt.objective})
     if not starts:
         raise RuntimeError("no valid start: the seed's own root is not one ("
                            + "; ".join(why_not) + ") and no cell of a coarse grid over the "
@@ -692,6 +741,10 @@ def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
         # report the end point reached from the best start
         best = next(r for r in results if r.start is best_start)
     best.best_known = best if best.success else best_start
+    best.multistart = {"starts": len(starts), "start_names": [n for n, _, _ in starts],
+                       "grid_windows_found": len(windows),
+                       "grid_windows_used": min(len(windows), MAX_START_WINDOWS),
+                       "end_points_passing_checks": len(good)}
     return best
 
 

@@ -88,6 +88,12 @@ def run_optimise_args(args) -> int:
         steps("checking the optimum by time integration (perturbation check)")
         chk = perturbation_check(model, r.equilibrium, r.p)
         chk = chk[0] if isinstance(chk, tuple) else chk
+    ms = r.multistart
+    starts_text = (f"the best of the local optima reached from {ms.get('starts', 1)} start(s) "
+                   f"(the seed's root when valid, and the best cell of each of "
+                   f"{ms.get('grid_windows_used', 0)} stable window(s) of the start grid, "
+                   f"{ms.get('grid_windows_found', 0)} found); a local optimum, not a proven "
+                   f"global one")
     opt_seed = apply_overrides(seed, [f"{k}={v!r}" for k, v in best.design.items()])
     start = r.start
     report = {
@@ -99,6 +105,7 @@ def run_optimise_args(args) -> int:
         "best_known_is": "the optimum" if r.success else (
             "the seed's own root" if best.status.startswith("start: the seed")
             else "the best valid cell of the coarse start grid"),
+        "optimum_is": starts_text if r.success else None, "multistart": ms,
         "failure_reasons": r.reasons,
         "rejected_end_point": None if r.success else r.summary_json(),
         "active_constraints": r.active if r.success else [],
@@ -139,6 +146,7 @@ def run_optimise_args(args) -> int:
         if objective == "drift":
             print(f"  drift {r.objective:.4g} m in a {args.wind:g} m/s wind from {args.height:g} m")
         print(f"  active: {', '.join(r.active) or 'none'}")
+        print(f"  this optimum is {starts_text}")
         if "measured_rate_1_s" in chk:
             print(f"  time-domain check: predicted rate {chk['predicted_rate_1_s']:+.4f} 1/s, "
                   f"measured {chk['measured_rate_1_s']:+.4f} 1/s -> "

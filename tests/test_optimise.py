@@ -232,3 +232,45 @@ def test_stability_margin_upper_bound_is_refused(reference21):
     prob, _ = reference21
     with pytest.raises(ValueError, match="from below"):
         DesignProblem(prob, ["nut.position"], constraints=["stability_margin<=2"])
+
+
+# -- the optimiser's start grid missed a stable window (bench_optimise.py, perf3) ----------------
+def test_optimum_no_worse_than_a_dense_brute_force_grid():
+    """Two formulations of "the slowest stable autorotation over nut.position[1]" on the
+    reference seed with nut.com = [0.002, 0.023] (the benchmark's case): the optimiser (NLP from
+    its starts) and a dense brute-force grid over the same box, each cell's root carried from the
+    neighbouring cell by warm Newton and kept when it is an autorotation with |coning| below the
+    steep limit and every eigenvalue's real part <= -margin.  An optimum is a point of that same
+    feasible set, so it can be no worse than the grid's best cell.  The optimiser used to stop at
+    1.241 m/s (nut y1 = 16.3 mm) while the grid finds 0.82 m/s at y1 ~ 23 mm, in a second stable
+    window of the branch (0.05 of the box wide) that its 5-cell start grid missed."""
+    from dynamics.seed import apply_overrides, load_seed
+    from eqsolve.boundary import march_root
+    from eqsolve.classification import STEEP_CONING_DEG
+    from eqsolve.equilibrium import classify
+    from eqsolve.stability import linear_stability
+
+    base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
+    prob = EquilibriumProblem(SamaraModel(dataclasses.replace(base, panels=21), "default"))
+    eq = next(e for e in prob.solve().equilibria if e.classification == "autorotation")
+    r, log = optimise(prob, eq.unknowns, ["nut.position[1]"])
+    assert r.success, (r.reasons, log)
+    # the brute force: 65 cells (spacing 1/64 of the box, not the optimiser's start grid)
+    D = DesignProblem(prob, ["nut.position[1]"],
+                      constraints=[("stability_margin", ">=", DEFAULT_MARGIN)],
+                      require_class="autorotation")
+    d_prev = float(np.clip((D.p0[D.idx][0] - D.lo[0]) / D.scale[0], 0, 1))
+    u, best = eq.unknowns, np.inf
+    for d in np.linspace(0.0, 1.0, 65):
+        u_new = march_root(prob, lambda x: D.p_of_d(np.array([x])), u, [d_prev], [d])
+        if u_new is None:
+            continue  # the next cell starts from the last root reached
+        u, d_prev = u_new, d
+        p = D.p_of_d(np.array([d]))
+        e = prob.describe(u, p)
+        if (abs(e.coning_angle_deg) < STEEP_CONING_DEG and classify(e) == "autorotation"
+                and linear_stability(prob.model, e, p).max_real <= -DEFAULT_MARGIN):
+            best = min(best, e.descent_speed_m_s)
+    assert np.isfinite(best)
+    assert r.equilibrium.descent_speed_m_s <= best * (1 + 1e-9), (r.design, best, log)
+    assert r.multistart["starts"] >= 2 and r.multistart["grid_windows_found"] >= 1

@@ -724,7 +724,7 @@ def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
                         "max_real_1_s": r.equilibrium.stability.max_real
                         if r.equilibrium is not None else None})
         else:
-            r = _optimise_from(prob, vary, d0, start.unknowns, log, name, kw)
+            r = _optimise_from(prob, vary, d0, start.unknowns, log, name, kw, D0=D)
         r.start = start
         r.reasons = end_point_failures(D, r, start)
         r.success = not r.reasons
@@ -885,9 +885,10 @@ def _nan_site(h, D) -> str:
     return f"{fn} output {out} (row {row}, col {col})"
 
 
-def _optimise_from(prob, vary, d0, u0, log, start_name, kw) -> DesignResult:
-    """The outer rounds of :func:`optimise` from one start."""
-    D = DesignProblem(prob, vary, **kw)
+def _optimise_from(prob, vary, d0, u0, log, start_name, kw, D0=None) -> DesignResult:
+    """The outer rounds of :func:`optimise` from one start (``D0``: the problem without modes,
+    built once for all starts: only its eigenvalues are used here)."""
+    D = D0 if D0 is not None else DesignProblem(prob, vary, **kw)
     modes = D.eigen_modes(u0, d0, MODE_WINDOW)
     r = None
     for rnd in range(1, 6):

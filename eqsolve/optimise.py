@@ -468,8 +468,8 @@ class DesignProblem:
                      windows=None):
         """A start that satisfies the stability requirement: a grid over the design box (0.02 ..
         0.98 of each scaled range; ``n_per_dim`` cells a dimension, by default as many as
-        ``max_points`` allows, at least 2), each point reached from the seed's root by
-        warm-started Newton marches; the point with the best objective among those with margin
+        ``max_points`` allows, at least 2), each point's root carried by warm-started Newton
+        marches from the nearest point already reached (the seed's root first); the point with the best objective among those with margin
         >= the required one (and, with ``require_class``, of that class) -- None if none.
         Returns (merit, d, u).
 
@@ -489,13 +489,22 @@ class DesignProblem:
         grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(nd, -1).T
         d0 = np.clip((self.p0[self.idx] - self.lo) / self.scale, 0, 1)
         valid = {}  # grid index tuple -> (merit, d, u)
-        for ij, dd in zip(idx, grid):
-            u = march_root(self.prob, lambda *x: self.p_of_d(np.array(x)), u0, d0, dd)
-            cell = {"d": np.array(dd, float), "u": u, "stability": None}
-            if record is not None:
-                record.append(cell)
+        # cells nearest the seed first, each root carried from the nearest point already reached
+        # (the seed's root or a cell), so that a march is about one grid spacing long and may
+        # give up after 4 halvings (a step of 1/16 spacing): the failed marches of cells without
+        # a root cost 90 % of the grid when each cell was marched from the seed (8 halvings)
+        src_d, src_u = [d0], [u0]
+        cells = [None] * len(grid)
+        for k in np.argsort(np.linalg.norm(grid - d0, axis=1), kind="stable"):
+            ij, dd = idx[k], grid[k]
+            j = int(np.argmin(np.linalg.norm(np.array(src_d) - dd, axis=1)))
+            u = march_root(self.prob, lambda *x: self.p_of_d(np.array(x)), src_u[j], src_d[j],
+                           dd, max_halvings=4 if j > 0 else 8)
+            cell = cells[k] = {"d": np.array(dd, float), "u": u, "stability": None}
             if u is None:
                 continue
+            src_d.append(np.array(dd, float))
+            src_u.append(u)
             p = self.p_of_d(dd)
             eq = self.prob.describe(u, p)
             if abs(eq.coning_angle_deg) >= STEEP_CONING_DEG or eq.descent_speed_m_s <= 0.005:
@@ -510,6 +519,8 @@ class DesignProblem:
             if not math.isfinite(val):
                 continue
             valid[tuple(int(i) for i in ij)] = (val, dd, u)
+        if record is not None:
+            record.extend(cells)  # in grid order
         found = _windows(valid)
         if windows is not None:
             windows.extend(found)

@@ -89,11 +89,12 @@ def run_optimise_args(args) -> int:
         chk = perturbation_check(model, r.equilibrium, r.p)
         chk = chk[0] if isinstance(chk, tuple) else chk
     ms = r.multistart
-    starts_text = (f"the best of the local optima reached from {ms.get('starts', 1)} start(s) "
-                   f"(the seed's root when valid, and the best cell of each of "
-                   f"{ms.get('grid_windows_used', 0)} stable window(s) of the start grid, "
-                   f"{ms.get('grid_windows_found', 0)} found); a local optimum, not a proven "
-                   f"global one")
+    seed_start = "seed" in ms.get("start_names", [])
+    starts_text = (f"the best of the local optima reached from {ms.get('starts', 1)} start(s) ("
+                   + ("the seed's root and " if seed_start else "")
+                   + f"the best cell of each of {ms.get('grid_windows_used', 0)} stable "
+                   f"window(s) of the start grid, {ms.get('grid_windows_found', 0)} found); a "
+                   f"local optimum, not a proven global one")
     opt_seed = apply_overrides(seed, [f"{k}={v!r}" for k, v in best.design.items()])
     start = r.start
     report = {

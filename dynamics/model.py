@@ -408,6 +408,14 @@ class SamaraModel:
         self._pg_last = (p.copy(), pg)
         return pg
 
+    def air_frame_params(self, pg):
+        """A symbolic ``pg`` with the wind parameters (``wind[...]``) zeroed: the linearisations
+        of the equilibrium and stability paths are taken in the air frame (the geometry does not
+        depend on the wind, so only the leading parameter block changes)."""
+        npar = len(self.param_names)
+        mask = np.array([0.0 if nm.startswith("wind[") else 1.0 for nm in self.param_names])
+        return ca.vertcat(pg[:npar] * ca.DM(mask), pg[npar:])
+
     def _split_extended(self, pg):
         """(p, S, mass_v, com, r_tip) of a symbolic ``pg`` (:meth:`geometry_function`)."""
         npar, n, ns = len(self.param_names), self.n, len(STRIP_FIELDS)

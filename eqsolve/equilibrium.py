@@ -371,12 +371,9 @@ class EquilibriumProblem:
         x_s = ca.vertcat(0, 0, 0, q, v, Om * nup)
         X = ca.Function("eq_state_of_u", [u_s], [x_s, ca.jacobian(x_s, u_s)])
         u = ca.MX.sym("u", N_ATTITUDE_UNKNOWNS + n)
-        npar = len(mdl.param_names)
         p = ca.MX.sym("pg", mdl.geometry_function().size1_out(0))
         s_h = ca.MX.sym("s")
-        # the wind parameters zeroed; the geometry does not depend on them
-        mask = np.array([0.0 if nm.startswith("wind[") else 1.0 for nm in mdl.param_names])
-        p_air = ca.vertcat(p[:npar] * ca.DM(mask), p[npar:])
+        p_air = mdl.air_frame_params(p)
         x, dx_du = X(u)
         xdot, res = c["dae_g"](x, u[U_W] * self.W_s, p_air)
         J = c["jac_g"](x, u[U_W] * self.W_s, p_air)

@@ -137,10 +137,8 @@ def compile_reduced_jacobian(model):
     n = model.n
     X = ca.MX.sym("X", 9)
     z = ca.MX.sym("z", n)
-    npar = len(model.param_names)
     pg = ca.MX.sym("pg", model.geometry_function().size1_out(0))
-    mask = np.array([0.0 if nm.startswith("wind[") else 1.0 for nm in model.param_names])
-    pg_air = ca.vertcat(pg[:npar] * ca.DM(mask), pg[npar:])
+    pg_air = model.air_frame_params(pg)
     v, om, nu = X[0:3], X[3:6], X[6:9]
     x = ca.vertcat(0, 0, 0, 1 + nu[2], nu[1], -nu[0], 0, v, om)
     dx_dX = np.zeros((13, 9))
@@ -174,9 +172,8 @@ def _blocks(model, X, w, p):
     :func:`compile_reduced_jacobian` was called for ``model``, else the SX Function."""
     got = _COMPILED_CACHE.get(model)
     if got:
-        return tuple(dense(a) for a in got(X, w, model.extended_params(p))), True
-    fun = reduced_jacobian_functions(model)
-    return tuple(dense(a) for a in fun(X, w, p)), False
+        return tuple(dense(a) for a in got(X, w, model.extended_params(p)))
+    return tuple(dense(a) for a in reduced_jacobian_functions(model)(X, w, p))
 
 
 def _solve_gz(gz, gX):
@@ -241,7 +238,7 @@ def reduced_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta):
     """(J8, J9) at a root; compiled on the compact graph after :func:`compile_reduced_jacobian`
     for ``model`` (then J9's n_up columns are restricted to the tangent plane; J8 the same)."""
     X = np.concatenate([v_b, omega_b, n_up_b])
-    (fX, fz, gX, gz), _ = _blocks(model, X, w, p)
+    fX, fz, gX, gz = _blocks(model, X, w, p)
     J9 = fX - fz @ _solve_gz(gz, gX)
     E = tangent_embedding(beta, theta)
     return E.T @ J9 @ E, J9
@@ -250,7 +247,7 @@ def reduced_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta):
 def dynamic_inflow_jacobian(model, v_b, omega_b, n_up_b, w, p, beta, theta, disc_radius):
     """The (8 + N) linearisation with the induced velocities as states (module doc)."""
     X = np.concatenate([v_b, omega_b, n_up_b])
-    (fX, fz, gX, gz), _ = _blocks(model, X, w, p)
+    fX, fz, gX, gz = _blocks(model, X, w, p)
     E = tangent_embedding(beta, theta)
     two_L = 2.0 * 8.0 / (3.0 * math.pi) * disc_radius
     return np.block([[E.T @ fX @ E, E.T @ fz], [gX @ E / two_L, gz / two_L]])

@@ -2,9 +2,10 @@
 with respect to (x, z), for N = 25 .. 401 strips and the ``default`` and ``paper`` physics.
 
 (a) the SX Function called from Python (includes ~tens of microseconds of Python/SWIG overhead
-    per call), (b) generated C compiled with gcc -O1 (:func:`dynamics.model.compile_function`),
-    timed per call from Python and, to remove the call overhead, as ``Function.map(K, "serial")``
-    over K copies compiled the same way, the map's time divided by K; (c) the compact graph
+    per call), (b) generated C compiled by :func:`dynamics.model.compile_function` (gcc -O2 for
+    the compact graphs, -O1 for the large inlined SX ones), timed per call from Python and, to
+    remove the call overhead, as ``Function.map(K, "serial")`` over K copies compiled the same
+    way, the map's time divided by K; (c) the compact graph
     (:meth:`SamaraModel.compact_functions`: the per-strip kernel mapped over the strips, the
     Jacobian by the chain rule through the layers) compiled the same way, of (x, z, p) and of
     (x, z, pg) with the parameter-only geometry precomputed (``dae_g``/``jac_g``; the "pg"

@@ -653,7 +653,19 @@ def cache_dir() -> Path:
     return d
 
 
-def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
+#: gcc flags of :func:`compile_function` by default: -O2 for generated C up to
+#: ``_O2_MAX_BYTES`` (the compact graphs, 0.1-0.3 MB at 101 panels: -O2 makes the compiled
+#: Jacobian ~1.7x and the RHS ~1.2x faster than -O1, bit-identical results, compile time
+#: 3-5 s; benchmarks/bench_model.py), -O1 above it (inlined SX graphs of many MB, where -O2's
+#: compile time grows much faster).  ``-ffp-contract=off`` forbids fusing a*b+c into one FMA
+#: on targets that have it, so results stay bit-identical to the uncompiled SX evaluation's
+#: IEEE operations whatever the compiler's default target; no -ffast-math, no -march=native.
+FLAGS_SMALL = ("-O2", "-ffp-contract=off")
+FLAGS_LARGE = ("-O1", "-ffp-contract=off")
+_O2_MAX_BYTES = 4_000_000
+
+
+def compile_function(f: ca.Function, flags=None, verbose=False,
                      with_jacobian=False, jacobian: ca.Function | None = None) -> ca.Function:
     """Generate C for ``f``, compile it to a shared library and load it (``casadi.external``).
 
@@ -663,12 +675,16 @@ def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
     also compiles ``f.jacobian()`` into the library (CasADi finds it as ``jac_<name>``), so that
     solvers built on the loaded function (e.g. an integrator) get exact compiled Jacobians;
     ``jacobian`` compiles a given Function (named ``jac_<name>``, in the signature of
-    ``f.jacobian()``) in its place.
+    ``f.jacobian()``) in its place.  ``flags=None`` chooses by the size of the generated C
+    (:data:`FLAGS_SMALL` / :data:`FLAGS_LARGE`; the choice is a function of ``f``, so the cache
+    key holds "auto").
     """
     if jacobian is not None and jacobian.name() != "jac_" + f.name():
         raise ValueError(f"the Jacobian of {f.name()!r} must be named 'jac_{f.name()}'")
     extra = (" jac" if with_jacobian else "") + (jacobian.serialize() if jacobian else "")
-    key = hashlib.sha256((f.serialize() + " ".join(flags) + ca.__version__
+    key_flags = "auto:" + " ".join(FLAGS_SMALL) + "|" + " ".join(FLAGS_LARGE) if flags is None \
+        else " ".join(flags)
+    key = hashlib.sha256((f.serialize() + key_flags + ca.__version__
                           + extra).encode()).hexdigest()
     name = f"{f.name()}_{key[:16]}"
     so = cache_dir() / f"{name}.so"
@@ -681,6 +697,8 @@ def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
             elif with_jacobian:
                 cg.add(f.jacobian())
             cfile = cg.generate(tmp + os.sep)
+            if flags is None:
+                flags = FLAGS_SMALL if os.path.getsize(cfile) <= _O2_MAX_BYTES else FLAGS_LARGE
             tmp_so = Path(tmp) / f"{name}.so"
             cmd = ["gcc", "-shared", "-fPIC", *flags, cfile, "-o", str(tmp_so), "-lm"]
             try:

@@ -343,6 +343,7 @@ class SamaraModel:
             ["p"], ["M", "com", "I", "wing_area"])
         self._compact = None
         self._geometry_fn = None
+        self._geometry_call = None
         self._pg_last = None
 
     @staticmethod
@@ -404,7 +405,9 @@ class SamaraModel:
         last = getattr(self, "_pg_last", None)
         if last is not None and last[0].shape == p.shape and np.array_equal(last[0], p):
             return last[1]
-        pg = np.array(self.geometry_function()(p)).ravel()
+        if getattr(self, "_geometry_call", None) is None:
+            self._geometry_call = NumpyCall(self.geometry_function())  # 25 us, not 95
+        pg = self._geometry_call(p)[0]
         self._pg_last = (p.copy(), pg)
         return pg
 
@@ -657,6 +660,68 @@ def _sparse_interface_difference(n: int) -> ca.DM:
     D = _interface_difference(n)
     r, c = np.nonzero(D)
     return ca.DM.triplet(r.tolist(), c.tolist(), ca.DM(D[r, c]), n, n)
+
+
+class NumpyCall:
+    """``f`` called on NumPy arrays through CasADi's buffers (``Function.buffer``): the inputs
+    are copied into preallocated arrays the Function reads in place and the outputs come back as
+    NumPy arrays (sparse ones scattered into dense zeros), so a call costs no ``DM`` conversion
+    either way.  At 101 panels a compiled residual called on NumPy arguments spent ~150 of its
+    ~230 us converting them (a 478-entry ``pg`` alone ~95 us) and a 107 x 107 Jacobian another
+    ~150 us coming back; the numbers are the same (the same evaluation).
+
+    Inputs must be dense (vectors or matrices, column-major as CasADi stores them).  One
+    instance is not re-entrant (its buffers are shared between calls): one per object that
+    calls it, as the solvers here do.  Pickles as its Function (the buffers are rebuilt)."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self._setup()
+
+    def _setup(self):
+        f = self.f
+        self._buf, self._eval = f.buffer()
+        self._args = []
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"NumpyCall: input {f.name_in(i)!r} of {f.name()!r} is sparse")
+            self._args.append(np.zeros(f.nnz_in(i)))
+            self._buf.set_arg(i, memoryview(self._args[-1]))
+        self._res, self._outs = [], []
+        for i in range(f.n_out()):
+            sp = f.sparsity_out(i)
+            self._res.append(np.zeros(sp.nnz()))
+            self._buf.set_res(i, memoryview(self._res[-1]))
+            if sp.is_dense():
+                shape = (sp.size1(),) if sp.size2() == 1 else (sp.size1(), sp.size2())
+                self._outs.append((shape, None))
+            else:
+                r, c = sp.get_triplet()
+                self._outs.append(((sp.size1(), sp.size2()),
+                                   (np.asarray(r, dtype=np.intp), np.asarray(c, dtype=np.intp))))
+
+    def __getstate__(self):
+        return {"f": self.f}
+
+    def __setstate__(self, state):
+        self.f = state["f"]
+        self._setup()
+
+    def __call__(self, *args) -> list:
+        for a, x in zip(self._args, args, strict=True):
+            a[:] = np.ravel(np.asarray(x, dtype=float), order="F")
+        self._eval()
+        if self._buf.ret() != 0:
+            raise RuntimeError(f"evaluating {self.f.name()!r} failed (status {self._buf.ret()})")
+        out = []
+        for res, (shape, trip) in zip(self._res, self._outs):
+            if trip is None:
+                out.append(res.reshape(shape, order="F").copy())
+            else:
+                o = np.zeros(shape)
+                o[trip] = res
+                out.append(o)
+        return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -330,6 +330,12 @@ class EquilibriumProblem:
             else:
                 self._r = compile_function(self._r)
                 self._jac_g = compile_function(self._jac_g)
+        # the residual and Jacobian on NumPy arrays without DM conversions (the same values):
+        # on the compiled path the conversions were ~2/3 of a warm Newton solve
+        from dynamics.model import NumpyCall
+
+        self._r_np = NumpyCall(self._r)
+        self._jac_np = NumpyCall(self._jac_u if self._jac_u is not None else self._jac_g)
         self.lbx = np.concatenate([[-V_MAX / self.V_s] * 3, [-2000.0 / self.Om_s],
                                    [-math.radians(89)] * 2, [-30.0 / self.W_s] * n])
         self.ubx = -self.lbx
@@ -379,9 +385,13 @@ class EquilibriumProblem:
         J = c["jac_g"](x, u[U_W] * self.W_s, p_air)
         sc = ca.DM(np.r_[[1.0 / self.a_s] * 3, [1.0 / self.al_s] * 3])
         r = ca.vertcat(xdot[7:13] * sc, s_h * res - (1 - s_h) * u[U_W])
-        dxz_du = ca.vertcat(dx_du, ca.horzcat(ca.MX(n, N_ATTITUDE_UNKNOWNS),
-                                             self.W_s * ca.MX.eye(n)))
-        Jr = ca.mtimes(ca.vertcat(J[7:13, :], J[13:, :]), dxz_du)
+        # d(x, z)/du: x depends on the six attitude unknowns only, z = W_s w; so the chain
+        # rule is one small product (6 + N) x 13 times 13 x 6 and a scaled copy of the z block
+        # (the same products as the full (6 + N) x (13 + N) times (13 + N) x (6 + N) one, not
+        # its sparse traversal of every column: ~1/3 of this Jacobian's cost at 101 panels)
+        nx = x.size1()
+        Jr = ca.horzcat(ca.mtimes(J[7:, 0:nx], dx_du[:, 0:N_ATTITUDE_UNKNOWNS]),
+                        J[7:, nx:] * self.W_s)
         eye_w = ca.horzcat(ca.MX(n, N_ATTITUDE_UNKNOWNS), ca.MX.eye(n))
         Jr = ca.vertcat(Jr[0:6, :] * ca.repmat(sc, 1, N_ATTITUDE_UNKNOWNS + n),
                         s_h * Jr[6:, :] - (1 - s_h) * eye_w)
@@ -467,22 +477,23 @@ class EquilibriumProblem:
     # -- residuals -------------------------------------------------------------------------------
     def residual(self, u, p=None, s=1.0) -> np.ndarray:
         p = self.model.p0 if p is None else p
-        return vector(self._r(u, self._p_of(p), s))
+        return self._r_np(u, self._p_of(p), s)[0]
 
     def jacobian(self, u, p=None, s=1.0) -> np.ndarray:
         p = self.model.p0 if p is None else p
         if self._jac_u is not None:
-            return dense(self._jac_u(u, self._p_of(p), s))
-        _, J = self._jac_g(u, np.concatenate([np.asarray(p, float), [s]]))
-        return dense(J)[: 6 + self.n, :]
+            return self._jac_np(u, self._p_of(p), s)[0]
+        _, J = self._jac_np(u, np.concatenate([np.asarray(p, float), [s]]))
+        return J[: 6 + self.n, :]
 
     def _lin_solve(self, J, r):
         """Solve J du = -r using the structure of the equations: the induction block is diagonal
         (strip k's momentum balance involves only w_k), so a 6x6 Schur complement suffices.
         Falls back to a dense solve if a physics term ever couples the strips."""
-        D = np.diag(J)[6:]
-        Dm = J[6:, 6:]
-        if np.count_nonzero(Dm - np.diag(D)) == 0 and np.all(D != 0):
+        D = J.diagonal()[6:]
+        # with every D_k != 0, the block is diagonal iff it has exactly n non-zeros (one pass,
+        # no n x n temporaries)
+        if np.all(D != 0) and np.count_nonzero(J[6:, 6:]) == D.size:
             A, B, C = J[:6, :6], J[:6, 6:], J[6:, :6]
             Dinv = 1.0 / D
             S = A - B @ (Dinv[:, None] * C)

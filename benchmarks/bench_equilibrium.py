@@ -124,13 +124,19 @@ def _run(args):
             t_ipc, (okc, uc, stc, itc) = median_time(lambda: cprob.solve_from(u0), args.repeat)
             c_ipc = cpu_time(lambda: cprob.solve_from(u0), args.repeat)
             c_rc = cpu_time(lambda: cprob.solve_from(eq.unknowns), args.repeat)
+            it_rc = cprob.solve_from(eq.unknowns)[3]
+            # a real re-solve: the neighbouring parameter (mass +0.1 %) from the previous root,
+            # as the warm Newton below does
+            c_rs = cpu_time(lambda: cprob.solve_from(eq.unknowns, p2), args.repeat)
+            ok_rs, u_rs, _, it_rs = cprob.solve_from(eq.unknowns, p2)
             du = float(np.max(np.abs(uc - prob.solve_from(u0)[1])))
             print(f"  warm IPOPT on the compiled compact residual (the NLP built once, exact "
                   f"constraint Jacobian, zero Hessian): median {t_ipc * 1e3:.2f} ms wall, "
                   f"CPU {c_ipc * 1e3:.2f} ms against {c_ip * 1e3:.2f} ms plain SX ("
-                  f"{c_ip / c_ipc:.2f}x), {itc} iterations, status {stc}; from the root "
-                  f"{c_rc * 1e3:.2f} ms CPU; max |u_compiled - u_plain| {du:.1e} "
-                  f"(target <= 5 ms)")
+                  f"{c_ip / c_ipc:.2f}x), {itc} iterations, status {stc}; re-solve at mass "
+                  f"+0.1 % from the root {c_rs * 1e3:.2f} ms CPU, {it_rs} iterations "
+                  f"(converged {ok_rs}); from the root {c_rc * 1e3:.2f} ms CPU, {it_rc} "
+                  f"iterations; max |u_compiled - u_plain| {du:.1e} (target <= 5 ms)")
         print(f"  with code generation, compact residual (build + compile or cache load "
               f"{t_c:.1f} s): median {t_wsc * 1e3:.2f} ms (CPU {c_wsc * 1e3:.2f} ms), residual "
               f"{rn:.1e}; ratio plain/compiled {t_ws / t_wsc:.2f}x wall, {c_ws / c_wsc:.2f}x CPU; "

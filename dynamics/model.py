@@ -494,10 +494,16 @@ class SamaraModel:
         def rows(r):  # d(kernel Jacobian row r)_k / d b_state for every strip k, nb_s x N
             return dO_db_T[:, list(range(r, nj * n, nj))]
 
-        ones = ca.DM.ones(n, 1)
         groups = [list(ij) for ij in SUM_ROWS] + [[OUT_FIELDS.index("M_y")]]
         dFT_dz = [sum(dO_dw[r, :] for r in g) for g in groups]
-        dFT_db = [ca.mtimes(rows(j), ones).T for j in range(len(groups))]
+        # the seven group sums over the strips of d(row j)/d b as one product with a 0/1
+        # summation matrix (the same additions in the same order as rows(j) times ones)
+        ng = len(groups)
+        sum_j = ca.DM(ca.Sparsity.triplet(nj * n, ng,
+                                          [k * nj + j for j in range(ng) for k in range(n)],
+                                          [j for j in range(ng) for _ in range(n)]), 1.0)
+        dFT_sum = ca.mtimes(dO_db_T, sum_j).T
+        dFT_db = [dFT_sum[j, :] for j in range(ng)]
         if self.physics.slender_body:
             iu, ig = OUT_FIELDS.index("sb_u_y"), OUT_FIELDS.index("sb_G")
             D = _sparse_interface_difference(n)

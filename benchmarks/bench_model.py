@@ -3,7 +3,7 @@ with respect to (x, z), for N = 25 .. 401 strips and the ``default`` and ``paper
 
 (a) the SX Function called from Python (includes ~tens of microseconds of Python/SWIG overhead
     per call), (b) generated C compiled by :func:`dynamics.model.compile_function` (gcc -O2 for
-    the compact graphs, -O1 for the large inlined SX ones), timed per call from Python and, to
+    small generated code such as the default physics' compact graphs, -O1 for larger), timed per call from Python and, to
     remove the call overhead, as ``Function.map(K, "serial")`` over K copies compiled the same
     way, the map's time divided by K; (c) the compact graph
     (:meth:`SamaraModel.compact_functions`: the per-strip kernel mapped over the strips, the

@@ -739,16 +739,21 @@ def cache_dir() -> Path:
     return d
 
 
-#: gcc flags of :func:`compile_function` by default: -O2 for generated C up to
-#: ``_O2_MAX_BYTES`` (the compact graphs, 0.1-0.3 MB at 101 panels: -O2 makes the compiled
-#: Jacobian ~1.7x and the RHS ~1.2x faster than -O1, bit-identical results, compile time
-#: 3-5 s; benchmarks/bench_model.py), -O1 above it (inlined SX graphs of many MB, where -O2's
-#: compile time grows much faster).  ``-ffp-contract=off`` forbids fusing a*b+c into one FMA
-#: on targets that have it, so results stay bit-identical to the uncompiled SX evaluation's
-#: IEEE operations whatever the compiler's default target; no -ffast-math, no -march=native.
+#: gcc flags of :func:`compile_function` by default: -O2 for generated C of up to
+#: ``_O2_MAX_STATEMENTS`` statements (';'), -O1 above.  The compact graphs of the default
+#: physics have ~6,200 (Jacobian) and ~1,900 (RHS) whatever the panel count (IDAS's pair 7,800,
+#: the equilibrium's residual with its Jacobian ~8,500): at 101 panels -O2
+#: made the compiled Jacobian ~1.1-1.6x and the RHS ~1.1x faster than -O1 (A/B in one process,
+#: benchmarks/bench_model.py), bit-identical, gcc CPU 2.0 -> 3.0 s.  Inlined SX graphs have far
+#: more (26,000 for the SX Jacobian at 9 panels, growing with N) and -O2 costs them much more
+#: compile time (8.5 -> 14.2 s CPU at 9 panels) for straight-line code; the ``paper`` physics'
+#: compact Jacobian (~10,200) showed no gain either.  ``-ffp-contract=off`` forbids fusing
+#: a*b+c into one FMA on targets that have it, so results stay bit-identical to the
+#: uncompiled evaluation's IEEE operations whatever the compiler's default target; no
+#: -ffast-math, no -march=native.
 FLAGS_SMALL = ("-O2", "-ffp-contract=off")
 FLAGS_LARGE = ("-O1", "-ffp-contract=off")
-_O2_MAX_BYTES = 4_000_000
+_O2_MAX_STATEMENTS = 9000
 
 
 def compile_function(f: ca.Function, flags=None, verbose=False,
@@ -763,13 +768,13 @@ def compile_function(f: ca.Function, flags=None, verbose=False,
     ``jacobian`` compiles a given Function (named ``jac_<name>``, in the signature of
     ``f.jacobian()``) in its place.  ``flags=None`` chooses by the size of the generated C
     (:data:`FLAGS_SMALL` / :data:`FLAGS_LARGE`; the choice is a function of ``f``, so the cache
-    key holds "auto").
+    key holds "auto" and both flag sets).
     """
     if jacobian is not None and jacobian.name() != "jac_" + f.name():
         raise ValueError(f"the Jacobian of {f.name()!r} must be named 'jac_{f.name()}'")
     extra = (" jac" if with_jacobian else "") + (jacobian.serialize() if jacobian else "")
-    key_flags = "auto:" + " ".join(FLAGS_SMALL) + "|" + " ".join(FLAGS_LARGE) if flags is None \
-        else " ".join(flags)
+    key_flags = (f"auto {_O2_MAX_STATEMENTS}:" + " ".join(FLAGS_SMALL) + "|"
+                 + " ".join(FLAGS_LARGE)) if flags is None else " ".join(flags)
     key = hashlib.sha256((f.serialize() + key_flags + ca.__version__
                           + extra).encode()).hexdigest()
     name = f"{f.name()}_{key[:16]}"
@@ -784,7 +789,9 @@ def compile_function(f: ca.Function, flags=None, verbose=False,
                 cg.add(f.jacobian())
             cfile = cg.generate(tmp + os.sep)
             if flags is None:
-                flags = FLAGS_SMALL if os.path.getsize(cfile) <= _O2_MAX_BYTES else FLAGS_LARGE
+                with open(cfile) as fh:
+                    small = fh.read().count(";") <= _O2_MAX_STATEMENTS
+                flags = FLAGS_SMALL if small else FLAGS_LARGE
             tmp_so = Path(tmp) / f"{name}.so"
             cmd = ["gcc", "-shared", "-fPIC", *flags, cfile, "-o", str(tmp_so), "-lm"]
             try:

@@ -343,6 +343,7 @@ class SamaraModel:
             ["p"], ["M", "com", "I", "wing_area"])
         self._compact = None
         self._geometry_fn = None
+        self._geometry_call = None
         self._pg_last = None
 
     @staticmethod
@@ -404,7 +405,9 @@ class SamaraModel:
         last = getattr(self, "_pg_last", None)
         if last is not None and last[0].shape == p.shape and np.array_equal(last[0], p):
             return last[1]
-        pg = np.array(self.geometry_function()(p)).ravel()
+        if getattr(self, "_geometry_call", None) is None:
+            self._geometry_call = NumpyCall(self.geometry_function())  # 25 us, not 95
+        pg = self._geometry_call(p)[0]
         self._pg_last = (p.copy(), pg)
         return pg
 
@@ -476,22 +479,31 @@ class SamaraModel:
         # only the state-dependent body entries (_BODY_STATE) carry a state derivative
         db_dy = L["bodyvec_jac"](va, om, nu, p, g5)[list(_BODY_STATE), :]
         Sz = ca.vertcat(S, z.T)
-        O, _ = self.strip_map(Sz, b, p)
-        # NOUT x N; len(_BODY_STATE) x (len(_KERNEL_JAC_ROWS) N): the kernel's Jacobian rows
-        # d(group sums, res, u_y, G)/d b of every strip (_kernel_jac_rows)
-        dO_dw, dO_db_T = L["kernel_jac_map"](Sz, b, p)
+        O_r, _ = self.strip_map(Sz, b, p)
+        acc = L["rigid_acc"](vb, va, om, nu, p, b, mass_v, self._strip_sums(S, b, O_r))
+        # the Jacobian's own pass over the strips: the kernel's outputs O (bit-identical to O_r:
+        # xdot and res do not call this map, J does not call strip_map), NOUT x N, d O / d w,
+        # and len(_BODY_STATE) x (len(_KERNEL_JAC_ROWS) N): the kernel's Jacobian rows
+        # d(group sums, res, u_y, G)/d b of every strip (_KERNEL_JAC_ROWS)
+        O, dO_dw, dO_db_T = L["kernel_jac_map"](Sz, b, p)
         FT = self._strip_sums(S, b, O)
-        acc, _, C_vb, C_y, C_b, C_FT = L["rigid_jac"](vb, va, om, nu, p, b, mass_v, FT)
+        _, _, C_vb, C_y, C_b, C_FT = L["rigid_jac"](vb, va, om, nu, p, b, mass_v, FT)
         C_b = C_b[:, list(_BODY_STATE)]
         nj = len(_KERNEL_JAC_ROWS)
 
         def rows(r):  # d(kernel Jacobian row r)_k / d b_state for every strip k, nb_s x N
             return dO_db_T[:, list(range(r, nj * n, nj))]
 
-        ones = ca.DM.ones(n, 1)
         groups = [list(ij) for ij in SUM_ROWS] + [[OUT_FIELDS.index("M_y")]]
         dFT_dz = [sum(dO_dw[r, :] for r in g) for g in groups]
-        dFT_db = [ca.mtimes(rows(j), ones).T for j in range(len(groups))]
+        # the seven group sums over the strips of d(row j)/d b as one product with a 0/1
+        # summation matrix (the same additions in the same order as rows(j) times ones)
+        ng = len(groups)
+        sum_j = ca.DM(ca.Sparsity.triplet(nj * n, ng,
+                                          [k * nj + j for j in range(ng) for k in range(n)],
+                                          [j for j in range(ng) for _ in range(n)]), 1.0)
+        dFT_sum = ca.mtimes(dO_db_T, sum_j).T
+        dFT_db = [dFT_sum[j, :] for j in range(ng)]
         if self.physics.slender_body:
             iu, ig = OUT_FIELDS.index("sb_u_y"), OUT_FIELDS.index("sb_G")
             D = _sparse_interface_difference(n)
@@ -510,7 +522,7 @@ class SamaraModel:
         dacc_dx = (ca.mtimes(C_vb, dvb_dx) + ca.mtimes(C_y, dy_dx)
                    + ca.mtimes(C_b + ca.mtimes(C_FT, dFT_db), db_dx))
         dacc_dz = ca.mtimes(C_FT, dFT_dz)
-        res = O[0, :].T
+        res = O_r[0, :].T
         J = ca.blockcat([[L["front_jac"](x, p), ca.MX(7, n)],
                          [dacc_dx, dacc_dz],
                          [ca.mtimes(rows(_JR_RES).T, db_dx), ca.diag(dO_dw[0, :].T)]])
@@ -596,8 +608,16 @@ class SamaraModel:
         # entries: 10 x 15 per strip instead of 16 x 19
         sel = ca.vertcat(*[sum(out[r] for r in g) for g in _KERNEL_JAC_ROWS])
         b_state = ca.vertcat(*[bk[i] for i in _BODY_STATE])
+        # The kernel's outputs come out of the same Function as its Jacobian (one pass over the
+        # strip's forward operations instead of two: the Jacobian graph calls no separate
+        # kernel map), d sel / d b by reverse mode (10 adjoint sweeps over the 15 inputs:
+        # 1,186 SX operations against 1,610 for the forward mode jacobian() chose, 68 divisions
+        # against 118), and common subexpressions merged ("cse": the same values, fewer
+        # operations).  The outputs are the kernel's own expressions, bit-identical to
+        # ``strip_map``'s; the Jacobian agrees with the forward-mode one to rounding (4e-16).
+        dsel_db_T = ca.jtimes(sel, b_state, ca.DM.eye(sel.numel()), True)
         kernel_jac = ca.Function("samara_strip_jac", [sk, bk, p],
-                                 [ca.jacobian(out, sk[4]), ca.jacobian(sel, b_state).T])
+                                 [out, ca.jacobian(out, sk[4]), dsel_db_T], {"cse": True})
         vb = ca.SX.sym("v_b", 3)
         bc, mc, ft = ca.SX.sym("b", NB), ca.SX.sym("mass", 46), ca.SX.sym("FT", 7)
         acc, FTn = self.rigid_layer(vb, va, om, nu, p, bc, mc, ft, ca.DM.zeros(3, 1))
@@ -605,8 +625,12 @@ class SamaraModel:
             "samara_rigid_jac", [vb, va, om, nu, p, bc, mc, ft],
             [acc, FTn, ca.jacobian(acc, vb), ca.jacobian(acc, ca.vertcat(va, om, nu)),
              ca.jacobian(acc, bc), ca.jacobian(acc, ft)])
+        # the accelerations alone (the same expressions): the RHS graph does not evaluate the
+        # rigid body's Jacobians
+        rigid_acc = ca.Function("samara_rigid_acc", [vb, va, om, nu, p, bc, mc, ft], [acc])
         return {"front": front, "front_jac": front_jac, "bodyvec_jac": bodyvec_jac,
-                "kernel_jac_map": kernel_jac.map(self.n, "serial"), "rigid_jac": rigid_jac}
+                "kernel_jac_map": kernel_jac.map(self.n, "serial"), "rigid_jac": rigid_jac,
+                "rigid_acc": rigid_acc}
 
     # -- numeric conveniences --------------------------------------------------------------------
     def rhs(self, x, z, p=None):
@@ -644,6 +668,68 @@ def _sparse_interface_difference(n: int) -> ca.DM:
     return ca.DM.triplet(r.tolist(), c.tolist(), ca.DM(D[r, c]), n, n)
 
 
+class NumpyCall:
+    """``f`` called on NumPy arrays through CasADi's buffers (``Function.buffer``): the inputs
+    are copied into preallocated arrays the Function reads in place and the outputs come back as
+    NumPy arrays (sparse ones scattered into dense zeros), so a call costs no ``DM`` conversion
+    either way.  At 101 panels a compiled residual called on NumPy arguments spent ~150 of its
+    ~230 us converting them (a 478-entry ``pg`` alone ~95 us) and a 107 x 107 Jacobian another
+    ~150 us coming back; the numbers are the same (the same evaluation).
+
+    Inputs must be dense (vectors or matrices, column-major as CasADi stores them).  One
+    instance is not re-entrant (its buffers are shared between calls): one per object that
+    calls it, as the solvers here do.  Pickles as its Function (the buffers are rebuilt)."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self._setup()
+
+    def _setup(self):
+        f = self.f
+        self._buf, self._eval = f.buffer()
+        self._args = []
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"NumpyCall: input {f.name_in(i)!r} of {f.name()!r} is sparse")
+            self._args.append(np.zeros(f.nnz_in(i)))
+            self._buf.set_arg(i, memoryview(self._args[-1]))
+        self._res, self._outs = [], []
+        for i in range(f.n_out()):
+            sp = f.sparsity_out(i)
+            self._res.append(np.zeros(sp.nnz()))
+            self._buf.set_res(i, memoryview(self._res[-1]))
+            if sp.is_dense():
+                shape = (sp.size1(),) if sp.size2() == 1 else (sp.size1(), sp.size2())
+                self._outs.append((shape, None))
+            else:
+                r, c = sp.get_triplet()
+                self._outs.append(((sp.size1(), sp.size2()),
+                                   (np.asarray(r, dtype=np.intp), np.asarray(c, dtype=np.intp))))
+
+    def __getstate__(self):
+        return {"f": self.f}
+
+    def __setstate__(self, state):
+        self.f = state["f"]
+        self._setup()
+
+    def __call__(self, *args) -> list:
+        for a, x in zip(self._args, args, strict=True):
+            a[:] = np.ravel(np.asarray(x, dtype=float), order="F")
+        self._eval()
+        if self._buf.ret() != 0:
+            raise RuntimeError(f"evaluating {self.f.name()!r} failed (status {self._buf.ret()})")
+        out = []
+        for res, (shape, trip) in zip(self._res, self._outs):
+            if trip is None:
+                out.append(res.reshape(shape, order="F").copy())
+            else:
+                o = np.zeros(shape)
+                o[trip] = res
+                out.append(o)
+        return out
+
+
 # ---------------------------------------------------------------------------------------------
 # Code generation with an on-disk cache
 # ---------------------------------------------------------------------------------------------
@@ -653,7 +739,24 @@ def cache_dir() -> Path:
     return d
 
 
-def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
+#: gcc flags of :func:`compile_function` by default: -O2 for generated C of up to
+#: ``_O2_MAX_STATEMENTS`` statements (';'), -O1 above.  The compact graphs of the default
+#: physics have ~6,200 (Jacobian) and ~1,900 (RHS) whatever the panel count (IDAS's pair 7,800,
+#: the equilibrium's residual with its Jacobian ~8,500): at 101 panels -O2
+#: made the compiled Jacobian ~1.1-1.6x and the RHS ~1.1x faster than -O1 (A/B in one process,
+#: benchmarks/bench_model.py), bit-identical, gcc CPU 2.0 -> 3.0 s.  Inlined SX graphs have far
+#: more (26,000 for the SX Jacobian at 9 panels, growing with N) and -O2 costs them much more
+#: compile time (8.5 -> 14.2 s CPU at 9 panels) for straight-line code; the ``paper`` physics'
+#: compact Jacobian (~10,200) showed no gain either.  ``-ffp-contract=off`` forbids fusing
+#: a*b+c into one FMA on targets that have it, so results stay bit-identical to the
+#: uncompiled evaluation's IEEE operations whatever the compiler's default target; no
+#: -ffast-math, no -march=native.
+FLAGS_SMALL = ("-O2", "-ffp-contract=off")
+FLAGS_LARGE = ("-O1", "-ffp-contract=off")
+_O2_MAX_STATEMENTS = 9000
+
+
+def compile_function(f: ca.Function, flags=None, verbose=False,
                      with_jacobian=False, jacobian: ca.Function | None = None) -> ca.Function:
     """Generate C for ``f``, compile it to a shared library and load it (``casadi.external``).
 
@@ -663,12 +766,16 @@ def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
     also compiles ``f.jacobian()`` into the library (CasADi finds it as ``jac_<name>``), so that
     solvers built on the loaded function (e.g. an integrator) get exact compiled Jacobians;
     ``jacobian`` compiles a given Function (named ``jac_<name>``, in the signature of
-    ``f.jacobian()``) in its place.
+    ``f.jacobian()``) in its place.  ``flags=None`` chooses by the size of the generated C
+    (:data:`FLAGS_SMALL` / :data:`FLAGS_LARGE`; the choice is a function of ``f``, so the cache
+    key holds "auto" and both flag sets).
     """
     if jacobian is not None and jacobian.name() != "jac_" + f.name():
         raise ValueError(f"the Jacobian of {f.name()!r} must be named 'jac_{f.name()}'")
     extra = (" jac" if with_jacobian else "") + (jacobian.serialize() if jacobian else "")
-    key = hashlib.sha256((f.serialize() + " ".join(flags) + ca.__version__
+    key_flags = (f"auto {_O2_MAX_STATEMENTS}:" + " ".join(FLAGS_SMALL) + "|"
+                 + " ".join(FLAGS_LARGE)) if flags is None else " ".join(flags)
+    key = hashlib.sha256((f.serialize() + key_flags + ca.__version__
                           + extra).encode()).hexdigest()
     name = f"{f.name()}_{key[:16]}"
     so = cache_dir() / f"{name}.so"
@@ -681,6 +788,10 @@ def compile_function(f: ca.Function, flags=("-O1",), verbose=False,
             elif with_jacobian:
                 cg.add(f.jacobian())
             cfile = cg.generate(tmp + os.sep)
+            if flags is None:
+                with open(cfile) as fh:
+                    small = fh.read().count(";") <= _O2_MAX_STATEMENTS
+                flags = FLAGS_SMALL if small else FLAGS_LARGE
             tmp_so = Path(tmp) / f"{name}.so"
             cmd = ["gcc", "-shared", "-fPIC", *flags, cfile, "-o", str(tmp_so), "-lm"]
             try:

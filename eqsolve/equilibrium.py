@@ -299,9 +299,10 @@ class EquilibriumProblem:
         # SX Function nlpsol forms (``nlp_jac_g``: the same AD, bit-identical values)
         self._solver = None
         self._solver_spec = (nlp, opts, None)  # (SX NLP, options, compact functions)
-        g = nlp["g"]
-        self._jac_g = ca.Function("nlp_jac_g", [u, nlp["p"]], [g, ca.jacobian(g, u)],
-                                  ["x", "p"], ["g", "jac_g_x"])
+        # the SX constraint Jacobian (0.7 s of AD at 101 panels) is built on first use: with
+        # compile=True and a compact graph Newton uses the compiled chain-rule Jacobian instead
+        self._jac_g_fn = None
+        self._jac_g_sym = (u, nlp["p"], nlp["g"])
         #: with compile=True and a compact graph: (u, pg, s) -> d r / d u, (6 + N) x (6 + N)
         self._jac_u = None
         self._p_of = _as_is  # the residual's parameter input of p (pg on the compact graph)
@@ -347,6 +348,19 @@ class EquilibriumProblem:
         # the homotopy term has the sign of d(res)/dw (< 0) so that no turning point is created
         r = ca.vertcat(vdot / self.a_s, wdot / self.al_s, s_h * res - (1 - s_h) * u[U_W])
         return u, p, s_h, r, -ca.dot(v, nup)
+
+    @property
+    def _jac_g(self):
+        """(u, [p; s]) -> (g, d g / d u) of the SX NLP (``nlp_jac_g``), built on first use."""
+        if self._jac_g_fn is None:
+            u, ps, g = self._jac_g_sym
+            self._jac_g_fn = ca.Function("nlp_jac_g", [u, ps], [g, ca.jacobian(g, u)],
+                                         ["x", "p"], ["g", "jac_g_x"])
+        return self._jac_g_fn
+
+    @_jac_g.setter
+    def _jac_g(self, f):
+        self._jac_g_fn = f
 
     def _compact_residual_functions(self):
         """The scaled residual (u, p, s) -> r and its Jacobian d r / d u as MX Functions over the
@@ -720,6 +734,17 @@ class EquilibriumProblem:
         key = (np.asarray(p, float).tobytes(), coarse)
         if not hasattr(self, "_batch"):
             self._batch = {}
+        if key not in self._batch and not coarse and self._jac_u is not None:
+            # compile=True: the compiled compact residual and chain-rule Jacobian at pg(p),
+            # mapped (the K calls run in C); no SX graph to build or differentiate
+            m = N_ATTITUDE_UNKNOWNS + self.n
+            u = ca.MX.sym("u", m)
+            pg = ca.DM(self._p_of(np.asarray(p, float)))
+            r, J = self._r(u, pg, 1.0), self._jac_u(u, pg, 1.0)
+            self._batch = {k: v for k, v in self._batch.items() if k[1] != coarse}
+            # the induction block's structure is checked on the values (_batch_solve)
+            self._batch[key] = (ca.Function("eq_residual_1c", [u], [r]),
+                                ca.Function("eq_residual_jac_1c", [u], [r, J]), None, {})
         if key not in self._batch:
             model = self._map_model if coarse else self.model
             u, ps, s_h, r, _ = self._residual_graph(model)
@@ -741,8 +766,12 @@ class EquilibriumProblem:
         complement of the diagonal induction block (as :meth:`_lin_solve`), NaN where singular."""
         K, m = R.shape
         out = np.full((K, m), np.nan)
+        diag_w = self._diag_w
+        if diag_w is None:  # structure not known from the graph: look at the values
+            Dm = J[:, 6:, 6:]
+            diag_w = not np.any(Dm * (1.0 - np.eye(m - 6))[None])
         with np.errstate(all="ignore"):
-            if self._diag_w and m > 6:
+            if diag_w and m > 6:
                 D = np.einsum("kii->ki", J[:, 6:, 6:])
                 ok = np.all(D != 0, axis=1)
                 Dinv = 1.0 / np.where(D != 0, D, 1.0)
@@ -756,7 +785,7 @@ class EquilibriumProblem:
             if not np.any(ok):
                 return out
             x1 = np.linalg.solve(S[ok], rhs[ok][:, :, None])[:, :, 0]
-            if self._diag_w and m > 6:
+            if diag_w and m > 6:
                 x2 = Dinv[ok] * (-R[ok, 6:] - np.einsum("kij,kj->ki", C[ok], x1))
                 out[ok] = np.concatenate([x1, x2], axis=1)
             else:

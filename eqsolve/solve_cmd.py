@@ -17,12 +17,19 @@ from .versions import versions
 
 
 def solve_report(seed, physics="default", sensitivities=False,
-                 thorough=False, progress=None) -> tuple[dict, SolveResult]:
+                 thorough=False, progress=None, compile=True) -> tuple[dict, SolveResult]:
     """Solve ``seed`` and build the JSON-able report (the ``--json`` output).  ``progress(text)``
-    is called as each long step starts."""
+    is called as each long step starts.
+
+    ``compile`` (default): the equilibrium residual, its Jacobian and the stability Jacobian
+    as generated C (``EquilibriumProblem(compile=True)``), compiled once per model structure
+    (panel count, physics, tables) and then loaded from the disk cache
+    (``$SAMARA_CACHE``): the first run on a new structure pays the compile (seconds), later
+    ones skip the symbolic differentiation the uncompiled path does in every process.  The
+    roots and eigenvalues are those of the uncompiled path to rounding."""
     step = progress or (lambda text: None)
     model = SamaraModel(seed, physics)
-    prob = EquilibriumProblem(model)
+    prob = EquilibriumProblem(model, compile=compile)
     step("solving the equilibria" + (" (thorough search)" if thorough else ""))
     res = prob.solve(thorough=thorough)
     eqs = res.equilibria

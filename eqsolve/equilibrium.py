@@ -532,6 +532,12 @@ class EquilibriumProblem:
             self._map_f = self._inner_function(coarse)
         else:
             self._map_model, self._map_f = self.model, self._inner_f
+        if self._jac_u is not None:
+            # compile=True: the map's inner system (~1,600 calls in a cold solve) as generated C
+            # too, compiled once per model structure (disk cache); the parameters stay an input
+            from dynamics.model import compile_function
+
+            self._map_f = compile_function(self._map_f)
 
     def _inner_function(self, model):
         y = ca.SX.sym("y", 4)
@@ -548,16 +554,35 @@ class EquilibriumProblem:
         att = ca.vertcat(ca.dot(wd, e_b), ca.dot(wd, e_t)) / self.al_s
         return ca.Function("inner", [y, bt, p], [r, ca.jacobian(r, y), att, -ca.dot(v, nup)])
 
+    def _inner_fixed(self, fun, p, K):
+        """The inner Function ``fun`` (y, bt, p) at the parameters ``p`` as numbers, (y, bt) ->
+        the same outputs, mapped over K columns.  The SX graph evaluated with p as constants
+        folds the parameter-only work away (as :meth:`_batch_functions`; the same operations
+        on the same numbers) and no parameter matrix is passed per call; built once per p (the
+        last one kept) and per K."""
+        key = np.asarray(p, float).tobytes()
+        cache = self.__dict__.setdefault("_inner_cache", {})
+        got = cache.get(fun.name() + str(id(fun)))
+        if got is None or got[0] != key:
+            # an SX Function is folded; a compiled one is called with p as a constant input
+            sym = ca.SX if fun.is_a("SXFunction") else ca.MX
+            y, bt = sym.sym("y", 4), sym.sym("bt", 2)
+            out = fun(y, bt, ca.DM(np.asarray(p, float)))
+            got = (key, ca.Function(fun.name() + "_p", [y, bt], list(out)), {})
+            cache[fun.name() + str(id(fun))] = got
+        _, f1, maps = got
+        if K not in maps:
+            maps[K] = f1.map(K) if K > 1 else f1
+        return maps[K]
+
     def _inner_newton(self, Y, BT, p, iters=40, fun=None):
         """Batched damped Newton on the inner system: Y (4, K) starts, BT (2, K) attitudes."""
         K = Y.shape[1]
-        fun = self._inner_f if fun is None else fun
-        f = fun.map(K) if K > 1 else fun
-        P = np.tile(np.asarray(p, float)[:, None], (1, K))
+        f = self._inner_fixed(self._inner_f if fun is None else fun, p, K)
         Y = Y.copy()
         active = np.ones(K, bool)
         for _ in range(iters):
-            R, J, _, _ = (np.array(o) for o in f(Y, BT, P))
+            R, J, _, _ = (np.array(o) for o in f(Y, BT))
             res = np.max(np.abs(R), axis=0)
             # converged points stay put; hopeless ones (diverged) are dropped early
             active &= ~(res < 1e-11) & np.all(np.abs(Y) < 1e3, axis=0)
@@ -576,7 +601,7 @@ class EquilibriumProblem:
             nrm = np.linalg.norm(step, axis=0)
             step *= np.minimum(1.0, 0.5 / np.maximum(nrm, 1e-300))
             Y = Y + np.where(active, np.nan_to_num(step, nan=0.0), 0.0)
-        R, _, A, V = (np.array(o) for o in f(Y, BT, P))
+        R, _, A, V = (np.array(o) for o in f(Y, BT))
         ok = np.all(np.abs(R) < 1e-9, axis=0) & np.all(np.isfinite(Y), axis=0) & (
             V.ravel() > V_MIN)
         return Y, A, ok
@@ -734,13 +759,14 @@ class EquilibriumProblem:
         key = (np.asarray(p, float).tobytes(), coarse)
         if not hasattr(self, "_batch"):
             self._batch = {}
-        if key not in self._batch and not coarse and self._jac_u is not None:
+        compiled = self._compiled_residual(coarse) if self._jac_u is not None else None
+        if key not in self._batch and compiled is not None:
             # compile=True: the compiled compact residual and chain-rule Jacobian at pg(p),
             # mapped (the K calls run in C); no SX graph to build or differentiate
-            m = N_ATTITUDE_UNKNOWNS + self.n
-            u = ca.MX.sym("u", m)
-            pg = ca.DM(self._p_of(np.asarray(p, float)))
-            r, J = self._r(u, pg, 1.0), self._jac_u(u, pg, 1.0)
+            model, f_r, f_j = compiled
+            u = ca.MX.sym("u", N_ATTITUDE_UNKNOWNS + model.n)
+            pg = ca.DM(model.extended_params(np.asarray(p, float)))
+            r, J = f_r(u, pg, 1.0), f_j(u, pg, 1.0)
             self._batch = {k: v for k, v in self._batch.items() if k[1] != coarse}
             # the induction block's structure is checked on the values (_batch_solve)
             self._batch[key] = (ca.Function("eq_residual_1c", [u], [r]),
@@ -760,6 +786,27 @@ class EquilibriumProblem:
         if K not in maps:
             maps[K] = (f_r.map(K), f_rj.map(K))
         return maps[K]
+
+    def _compiled_residual(self, coarse=False):
+        """(model, residual, Jacobian) compiled on the compact graph (compile=True) for the
+        full model (:attr:`_r`, :attr:`_jac_u`) or the attitude map's coarse one (compiled on
+        first use, disk-cached like the full one), or None (no compact graph)."""
+        if not coarse or self._map_model is self.model:
+            return self.model, self._r, self._jac_u
+        if not hasattr(self, "_coarse_compiled"):
+            from types import SimpleNamespace
+
+            from dynamics.model import compile_function
+
+            mdl = self._map_model
+            # the same scaled residual on the coarse model: the scales are the seed's (the
+            # panel count does not enter them)
+            shim = SimpleNamespace(model=mdl, n=mdl.n, V_s=self.V_s, Om_s=self.Om_s,
+                                   W_s=self.W_s, a_s=self.a_s, al_s=self.al_s)
+            c = EquilibriumProblem._compact_residual_functions(shim)
+            self._coarse_compiled = (None if c is None else
+                                     (mdl, compile_function(c[0]), compile_function(c[1])))
+        return self._coarse_compiled
 
     def _batch_solve(self, J, R):
         """Newton steps -J_k^-1 r_k for a batch: J (K, m, m), R (K, m); by the 6 x 6 Schur

@@ -5,33 +5,56 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 
 from dynamics import momentum_theory as mt
 from dynamics.model import SamaraModel
 from dynamics.quantities import flat_disc_radius_m
 
-from .equilibrium import EquilibriumProblem, SolveResult
+from .equilibrium import MAP_PANELS, EquilibriumProblem, SolveResult
 from ._cli_base import inputs_of
 from ._progress import Steps
 from .versions import versions
 
 
+#: panel count above which ``samara solve`` runs on compiled code (:func:`solve_report`): the
+#: attitude map's coarse model (``equilibrium.MAP_PANELS``), below which the multistart is
+#: already on the full model and takes about a second uncompiled
+COMPILE_ABOVE_PANELS = MAP_PANELS
+
+
 def solve_report(seed, physics="default", sensitivities=False,
-                 thorough=False, progress=None, compile=True) -> tuple[dict, SolveResult]:
+                 thorough=False, progress=None, compile=None) -> tuple[dict, SolveResult]:
     """Solve ``seed`` and build the JSON-able report (the ``--json`` output).  ``progress(text)``
     is called as each long step starts.
 
-    ``compile`` (default): the equilibrium residual, its Jacobian and the stability Jacobian
-    as generated C (``EquilibriumProblem(compile=True)``), compiled once per model structure
-    (panel count, physics, tables) and then loaded from the disk cache
-    (``$SAMARA_CACHE``): the first run on a new structure pays the compile (seconds), later
-    ones skip the symbolic differentiation the uncompiled path does in every process.  The
-    roots and eigenvalues are those of the uncompiled path to rounding."""
+    ``compile``: the equilibrium residual, its Jacobian, the attitude map's inner system and
+    the stability Jacobian as generated C (``EquilibriumProblem(compile=True)``), compiled
+    once per model structure (panel count, physics, tables) and then loaded from the disk
+    cache (``$SAMARA_CACHE``): the first run on a new structure pays the compile (tens of
+    seconds at 101 panels on a loaded machine), later ones skip the symbolic differentiation
+    and the virtual machine of the uncompiled path (a cold 101-panel ``samara solve`` about
+    1.6x faster).  The roots and eigenvalues are those of the uncompiled path to rounding
+    (1e-12 relative on the reference seed).  ``None`` (default): compiled above
+    ``COMPILE_ABOVE_PANELS`` strips, where the uncompiled multistart takes seconds; below it
+    takes about one and a compile would cost more than it saves over many runs; and not
+    with ``sensitivities`` (they differentiate the SX residual)."""
     step = progress or (lambda text: None)
     model = SamaraModel(seed, physics)
+    if compile is None:
+        # the sensitivities differentiate the problem's SX residual (eqsolve.sensitivity)
+        compile = model.n > COMPILE_ABOVE_PANELS and not sensitivities
+    code = None
+    if compile:
+        from dynamics.model import cache_dir
+
+        cached = {f.name for f in cache_dir().glob("*.so")}
+        t0 = time.perf_counter()
     prob = EquilibriumProblem(model, compile=compile)
     step("solving the equilibria" + (" (thorough search)" if thorough else ""))
     res = prob.solve(thorough=thorough)
+    if compile:  # after the solve: the coarse model's functions are compiled on first use
+        code = _code_record(prob, cached, time.perf_counter() - t0)
     eqs = res.equilibria
     disc_radius = eqs[0].disc_radius_m if eqs else flat_disc_radius_m(seed)
     block = mt.summary(seed.mass, disc_radius, seed.planform.max_chord, seed.span,
@@ -63,6 +86,7 @@ def solve_report(seed, physics="default", sensitivities=False,
             "failed_starts": res.failed_starts,
             "search": res.search,
             "roots_outside_bounds_not_reported": len(res.rejected),
+            "code": code or "CasADi SX virtual machine (not compiled)",
             "method": "damped Newton, then IPOPT feasibility (limited-memory Hessian, exact "
                       "Jacobian), from momentum-theory starts; Newton from a coarse attitude "
                       "grid and the attitude-map brackets; deflation (Farrell et al. 2015) "
@@ -92,6 +116,21 @@ def solve_report(seed, physics="default", sensitivities=False,
     return report, res
 
 
+def _code_record(prob, cached: set, seconds: float) -> str:
+    """How the equilibrium functions ran: generated C loaded from the disk cache, compiled in
+    this run (the first on a new model structure: panel count, physics, tables), or the SX
+    virtual machine (no C compiler, or a wind that varies along the path: no compact graph)."""
+    from dynamics.model import cache_dir
+
+    if not prob._r.is_a("External"):
+        return "CasADi SX virtual machine (no compiled compact residual for this model)"
+    new = sorted({f.name for f in cache_dir().glob("*.so")} - cached)
+    if new:
+        return (f"generated C, compiled in this run ({len(new)} libraries; build, compile and "
+                f"solve {seconds:.1f} s; once per panel count and physics) into {cache_dir()}")
+    return f"generated C, loaded from the cache {cache_dir()}"
+
+
 def _mass_record(model, seed) -> dict:
     """The mass, COM and inertia the model used (from its own parameter vector)."""
     from dynamics.mass_properties import pitch_axis_chord_fraction
@@ -115,6 +154,8 @@ def format_report(rep: dict) -> str:
     lines.append(f"solver: {sol['status']}, {sol['starts']} starts ({sol['failed_starts']} did "
                  f"not converge), {sol['iterations']} IPOPT iterations, "
                  f"{sol['wall_time_s']:.2f} s")
+    if "compiled in this run" in sol.get("code", ""):
+        lines.append(f"code: {sol['code']}; later runs load them")
     if not rep["equilibria"]:
         lines.append("NO EQUILIBRIUM CONVERGED")
         return "\n".join(lines)

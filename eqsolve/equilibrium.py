@@ -556,10 +556,10 @@ class EquilibriumProblem:
 
     def _inner_fixed(self, fun, p, K):
         """The inner Function ``fun`` (y, bt, p) at the parameters ``p`` as numbers, (y, bt) ->
-        the same outputs, mapped over K columns.  The SX graph evaluated with p as constants
-        folds the parameter-only work away (as :meth:`_batch_functions`; the same operations
-        on the same numbers) and no parameter matrix is passed per call; built once per p (the
-        last one kept) and per K."""
+        the same outputs, mapped over K columns.  An SX graph evaluated with p as constants
+        folds the parameter-only work away (as :meth:`_batch_functions`; equal to rounding: the
+        map's brackets agree to 1e-14), a compiled one gets p as a constant input; either way no
+        parameter matrix is passed per call.  Built once per p (the last one kept) and per K."""
         key = np.asarray(p, float).tobytes()
         cache = self.__dict__.setdefault("_inner_cache", {})
         got = cache.get(fun.name() + str(id(fun)))
@@ -769,8 +769,11 @@ class EquilibriumProblem:
             r, J = f_r(u, pg, 1.0), f_j(u, pg, 1.0)
             self._batch = {k: v for k, v in self._batch.items() if k[1] != coarse}
             # the induction block's structure is checked on the values (_batch_solve)
+            # the Jacobian Function's residual output is never read (newton_batch takes the
+            # residuals from its line search): a placeholder, not a second residual evaluation
             self._batch[key] = (ca.Function("eq_residual_1c", [u], [r]),
-                                ca.Function("eq_residual_jac_1c", [u], [r, J]), None, {})
+                                ca.Function("eq_residual_jac_1c", [u], [ca.MX(1, 1), J]),
+                                None, {})
         if key not in self._batch:
             model = self._map_model if coarse else self.model
             u, ps, s_h, r, _ = self._residual_graph(model)

@@ -532,12 +532,17 @@ class EquilibriumProblem:
             self._map_f = self._inner_function(coarse)
         else:
             self._map_model, self._map_f = self.model, self._inner_f
-        if self._jac_u is not None:
-            # compile=True: the map's inner system (~1,600 calls in a cold solve) as generated C
-            # too, compiled once per model structure (disk cache); the parameters stay an input
+
+    def _map_function(self):
+        """The attitude map's inner Function; with compile=True (a compact graph) generated C,
+        compiled on first use once per model structure (disk cache), as the map makes ~1,600
+        calls in a cold solve; the parameters stay an input."""
+        if self._jac_u is not None and not getattr(self, "_map_f_compiled", False):
             from dynamics.model import compile_function
 
-            self._map_f = compile_function(self._map_f)
+            self._map_f = compile_function(self._map_f)  # itself without a C compiler
+            self._map_f_compiled = True
+        return self._map_f
 
     def _inner_function(self, model):
         y = ca.SX.sym("y", 4)
@@ -640,7 +645,7 @@ class EquilibriumProblem:
                     continue
                 Yk, Ak, okk = self._inner_newton(Y0[:, sel], bt[:, sel], p_map,
                                                  iters=12 if kind == "warm" else 25,
-                                                 fun=self._map_f)
+                                                 fun=self._map_function())
                 okk &= spin_sign * Yk[3] > 0
                 idx = np.flatnonzero(sel)[okk]
                 Y[:, idx, j], A[:, idx, j] = Yk[:, okk], Ak[:, okk]

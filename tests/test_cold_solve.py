@@ -30,7 +30,7 @@ def test_compiled_multistart_finds_the_uncompiled_roots(reference_seed, tmp_path
     plain = EquilibriumProblem(SamaraModel(seed, "default")).solve()
     prob = EquilibriumProblem(SamaraModel(seed, "default"), compile=True)
     comp = prob.solve()
-    assert prob._r.is_a("External") and prob._map_f.is_a("External")
+    assert prob._r.is_a("External") and prob._map_function().is_a("External")
     assert prob._compiled_residual(coarse=True)[1].is_a("External")
     assert plain.success and len(comp.equilibria) == len(plain.equilibria)
     for a, b in zip(plain.equilibria, comp.equilibria):

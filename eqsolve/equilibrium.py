@@ -773,8 +773,8 @@ class EquilibriumProblem:
             pg = ca.DM(model.extended_params(np.asarray(p, float)))
             r, J = f_r(u, pg, 1.0), f_j(u, pg, 1.0)
             self._batch = {k: v for k, v in self._batch.items() if k[1] != coarse}
-            # the induction block's structure is checked on the values (_batch_solve)
-            # the Jacobian Function's residual output is never read (newton_batch takes the
+            # the induction block's structure is checked on the values (_batch_solve); the
+            # Jacobian Function's residual output is never read (newton_batch takes the
             # residuals from its line search): a placeholder, not a second residual evaluation
             self._batch[key] = (ca.Function("eq_residual_1c", [u], [r]),
                                 ca.Function("eq_residual_jac_1c", [u], [ca.MX(1, 1), J]),
@@ -822,8 +822,9 @@ class EquilibriumProblem:
         K, m = R.shape
         out = np.full((K, m), np.nan)
         diag_w = self._diag_w
-        if diag_w is None:  # structure not known from the graph: look at the values
-            Dm = J[:, 6:, 6:]
+        if diag_w is None:  # structure not known from the graph: look at the values (a
+            # start whose Jacobian is not finite is dropped below whichever the solve)
+            Dm = np.nan_to_num(J[:, 6:, 6:], nan=0.0, posinf=0.0, neginf=0.0)
             diag_w = not np.any(Dm * (1.0 - np.eye(m - 6))[None])
         with np.errstate(all="ignore"):
             if diag_w and m > 6:

@@ -299,9 +299,10 @@ class EquilibriumProblem:
         # SX Function nlpsol forms (``nlp_jac_g``: the same AD, bit-identical values)
         self._solver = None
         self._solver_spec = (nlp, opts, None)  # (SX NLP, options, compact functions)
-        g = nlp["g"]
-        self._jac_g = ca.Function("nlp_jac_g", [u, nlp["p"]], [g, ca.jacobian(g, u)],
-                                  ["x", "p"], ["g", "jac_g_x"])
+        # the SX constraint Jacobian (0.7 s of AD at 101 panels) is built on first use: with
+        # compile=True and a compact graph Newton uses the compiled chain-rule Jacobian instead
+        self._jac_g_fn = None
+        self._jac_g_sym = (u, nlp["p"], nlp["g"])
         #: with compile=True and a compact graph: (u, pg, s) -> d r / d u, (6 + N) x (6 + N)
         self._jac_u = None
         self._p_of = _as_is  # the residual's parameter input of p (pg on the compact graph)
@@ -353,6 +354,19 @@ class EquilibriumProblem:
         # the homotopy term has the sign of d(res)/dw (< 0) so that no turning point is created
         r = ca.vertcat(vdot / self.a_s, wdot / self.al_s, s_h * res - (1 - s_h) * u[U_W])
         return u, p, s_h, r, -ca.dot(v, nup)
+
+    @property
+    def _jac_g(self):
+        """(u, [p; s]) -> (g, d g / d u) of the SX NLP (``nlp_jac_g``), built on first use."""
+        if self._jac_g_fn is None:
+            u, ps, g = self._jac_g_sym
+            self._jac_g_fn = ca.Function("nlp_jac_g", [u, ps], [g, ca.jacobian(g, u)],
+                                         ["x", "p"], ["g", "jac_g_x"])
+        return self._jac_g_fn
+
+    @_jac_g.setter
+    def _jac_g(self, f):
+        self._jac_g_fn = f
 
     def _compact_residual_functions(self):
         """The scaled residual (u, p, s) -> r and its Jacobian d r / d u as MX Functions over the
@@ -530,6 +544,17 @@ class EquilibriumProblem:
         else:
             self._map_model, self._map_f = self.model, self._inner_f
 
+    def _map_function(self):
+        """The attitude map's inner Function; with compile=True (a compact graph) generated C,
+        compiled on first use once per model structure (disk cache), as the map makes ~1,600
+        calls in a cold solve; the parameters stay an input."""
+        if self._jac_u is not None and not getattr(self, "_map_f_compiled", False):
+            from dynamics.model import compile_function
+
+            self._map_f = compile_function(self._map_f)  # itself without a C compiler
+            self._map_f_compiled = True
+        return self._map_f
+
     def _inner_function(self, model):
         y = ca.SX.sym("y", 4)
         bt = ca.SX.sym("bt", 2)
@@ -545,16 +570,35 @@ class EquilibriumProblem:
         att = ca.vertcat(ca.dot(wd, e_b), ca.dot(wd, e_t)) / self.al_s
         return ca.Function("inner", [y, bt, p], [r, ca.jacobian(r, y), att, -ca.dot(v, nup)])
 
+    def _inner_fixed(self, fun, p, K):
+        """The inner Function ``fun`` (y, bt, p) at the parameters ``p`` as numbers, (y, bt) ->
+        the same outputs, mapped over K columns.  An SX graph evaluated with p as constants
+        folds the parameter-only work away (as :meth:`_batch_functions`; equal to rounding: the
+        map's brackets agree to 1e-14), a compiled one gets p as a constant input; either way no
+        parameter matrix is passed per call.  Built once per p (the last one kept) and per K."""
+        key = np.asarray(p, float).tobytes()
+        cache = self.__dict__.setdefault("_inner_cache", {})
+        got = cache.get(fun.name() + str(id(fun)))
+        if got is None or got[0] != key:
+            # an SX Function is folded; a compiled one is called with p as a constant input
+            sym = ca.SX if fun.is_a("SXFunction") else ca.MX
+            y, bt = sym.sym("y", 4), sym.sym("bt", 2)
+            out = fun(y, bt, ca.DM(np.asarray(p, float)))
+            got = (key, ca.Function(fun.name() + "_p", [y, bt], list(out)), {})
+            cache[fun.name() + str(id(fun))] = got
+        _, f1, maps = got
+        if K not in maps:
+            maps[K] = f1.map(K) if K > 1 else f1
+        return maps[K]
+
     def _inner_newton(self, Y, BT, p, iters=40, fun=None):
         """Batched damped Newton on the inner system: Y (4, K) starts, BT (2, K) attitudes."""
         K = Y.shape[1]
-        fun = self._inner_f if fun is None else fun
-        f = fun.map(K) if K > 1 else fun
-        P = np.tile(np.asarray(p, float)[:, None], (1, K))
+        f = self._inner_fixed(self._inner_f if fun is None else fun, p, K)
         Y = Y.copy()
         active = np.ones(K, bool)
         for _ in range(iters):
-            R, J, _, _ = (np.array(o) for o in f(Y, BT, P))
+            R, J, _, _ = (np.array(o) for o in f(Y, BT))
             res = np.max(np.abs(R), axis=0)
             # converged points stay put; hopeless ones (diverged) are dropped early
             active &= ~(res < 1e-11) & np.all(np.abs(Y) < 1e3, axis=0)
@@ -573,7 +617,7 @@ class EquilibriumProblem:
             nrm = np.linalg.norm(step, axis=0)
             step *= np.minimum(1.0, 0.5 / np.maximum(nrm, 1e-300))
             Y = Y + np.where(active, np.nan_to_num(step, nan=0.0), 0.0)
-        R, _, A, V = (np.array(o) for o in f(Y, BT, P))
+        R, _, A, V = (np.array(o) for o in f(Y, BT))
         ok = np.all(np.abs(R) < 1e-9, axis=0) & np.all(np.isfinite(Y), axis=0) & (
             V.ravel() > V_MIN)
         return Y, A, ok
@@ -612,7 +656,7 @@ class EquilibriumProblem:
                     continue
                 Yk, Ak, okk = self._inner_newton(Y0[:, sel], bt[:, sel], p_map,
                                                  iters=12 if kind == "warm" else 25,
-                                                 fun=self._map_f)
+                                                 fun=self._map_function())
                 okk &= spin_sign * Yk[3] > 0
                 idx = np.flatnonzero(sel)[okk]
                 Y[:, idx, j], A[:, idx, j] = Yk[:, okk], Ak[:, okk]
@@ -731,6 +775,21 @@ class EquilibriumProblem:
         key = (np.asarray(p, float).tobytes(), coarse)
         if not hasattr(self, "_batch"):
             self._batch = {}
+        compiled = self._compiled_residual(coarse) if self._jac_u is not None else None
+        if key not in self._batch and compiled is not None:
+            # compile=True: the compiled compact residual and chain-rule Jacobian at pg(p),
+            # mapped (the K calls run in C); no SX graph to build or differentiate
+            model, f_r, f_j = compiled
+            u = ca.MX.sym("u", N_ATTITUDE_UNKNOWNS + model.n)
+            pg = ca.DM(model.extended_params(np.asarray(p, float)))
+            r, J = f_r(u, pg, 1.0), f_j(u, pg, 1.0)
+            self._batch = {k: v for k, v in self._batch.items() if k[1] != coarse}
+            # the induction block's structure is checked on the values (_batch_solve); the
+            # Jacobian Function's residual output is never read (newton_batch takes the
+            # residuals from its line search): a placeholder, not a second residual evaluation
+            self._batch[key] = (ca.Function("eq_residual_1c", [u], [r]),
+                                ca.Function("eq_residual_jac_1c", [u], [ca.MX(1, 1), J]),
+                                None, {})
         if key not in self._batch:
             model = self._map_model if coarse else self.model
             u, ps, s_h, r, _ = self._residual_graph(model)
@@ -747,13 +806,39 @@ class EquilibriumProblem:
             maps[K] = (f_r.map(K), f_rj.map(K))
         return maps[K]
 
+    def _compiled_residual(self, coarse=False):
+        """(model, residual, Jacobian) compiled on the compact graph (compile=True) for the
+        full model (:attr:`_r`, :attr:`_jac_u`) or the attitude map's coarse one (compiled on
+        first use, disk-cached like the full one), or None (no compact graph)."""
+        if not coarse or self._map_model is self.model:
+            return self.model, self._r, self._jac_u
+        if not hasattr(self, "_coarse_compiled"):
+            from types import SimpleNamespace
+
+            from dynamics.model import compile_function
+
+            mdl = self._map_model
+            # the same scaled residual on the coarse model: the scales are the seed's (the
+            # panel count does not enter them)
+            shim = SimpleNamespace(model=mdl, n=mdl.n, V_s=self.V_s, Om_s=self.Om_s,
+                                   W_s=self.W_s, a_s=self.a_s, al_s=self.al_s)
+            c = EquilibriumProblem._compact_residual_functions(shim)
+            self._coarse_compiled = (None if c is None else
+                                     (mdl, compile_function(c[0]), compile_function(c[1])))
+        return self._coarse_compiled
+
     def _batch_solve(self, J, R):
         """Newton steps -J_k^-1 r_k for a batch: J (K, m, m), R (K, m); by the 6 x 6 Schur
         complement of the diagonal induction block (as :meth:`_lin_solve`), NaN where singular."""
         K, m = R.shape
         out = np.full((K, m), np.nan)
+        diag_w = self._diag_w
+        if diag_w is None:  # structure not known from the graph: look at the values (a
+            # start whose Jacobian is not finite is dropped below whichever the solve)
+            Dm = np.nan_to_num(J[:, 6:, 6:], nan=0.0, posinf=0.0, neginf=0.0)
+            diag_w = not np.any(Dm * (1.0 - np.eye(m - 6))[None])
         with np.errstate(all="ignore"):
-            if self._diag_w and m > 6:
+            if diag_w and m > 6:
                 D = np.einsum("kii->ki", J[:, 6:, 6:])
                 ok = np.all(D != 0, axis=1)
                 Dinv = 1.0 / np.where(D != 0, D, 1.0)
@@ -767,7 +852,7 @@ class EquilibriumProblem:
             if not np.any(ok):
                 return out
             x1 = np.linalg.solve(S[ok], rhs[ok][:, :, None])[:, :, 0]
-            if self._diag_w and m > 6:
+            if diag_w and m > 6:
                 x2 = Dinv[ok] * (-R[ok, 6:] - np.einsum("kij,kj->ki", C[ok], x1))
                 out[ok] = np.concatenate([x1, x2], axis=1)
             else:

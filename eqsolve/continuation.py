@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ._dense import dense, vector
+from ._dense import NumpyFunction
 from ._threads import single_threaded
 
 
@@ -185,6 +185,7 @@ class Continuation:
             from dynamics.model import compile_function
 
             self._FJ = compile_function(self._FJ)
+        self._FJ_np = NumpyFunction(self._FJ, vectors=(0, 2))
         self.eigenvalues = eigenvalues
         self.u_bounds = u_bounds
 
@@ -203,8 +204,7 @@ class Continuation:
         return np.linalg.solve(B, rhs)
 
     def _eval(self, u, lam):
-        r, Ju, Jl = self._FJ(u, lam)
-        return vector(r), dense(Ju), vector(Jl)
+        return self._FJ_np(u, lam)
 
     def tangent(self, u, lam, prev=None, jac=None):
         _, Ju, Jl = self._eval(u, lam) if jac is None else (None, *jac)
@@ -311,9 +311,10 @@ class Continuation:
             k = len(pts) - 1
             if cur.tangent[-1] * t_new[-1] < 0:
                 s0 = np.sign(cur.tangent[-1])
-                special.append(self._locate("fold", cur, h, lambda p: np.sign(p.tangent[-1]) == s0,
-                                            k) if locate else SpecialPoint("fold", new.lam,
-                                                                           new.u, k))
+                special.append(self._locate(
+                    "fold", cur, h, lambda p: np.sign(p.tangent[-1]) == s0, k,
+                    g=lambda p, s: float(p.tangent[-1]), g_ends=(cur.tangent[-1], t_new[-1]))
+                    if locate else SpecialPoint("fold", new.lam, new.u, k))
             elif det_prev * det_new < 0:
                 special.append(self._locate(
                     "branch_point", cur, h,
@@ -322,9 +323,11 @@ class Continuation:
             if self.eigenvalues is not None:
                 a, b = _unstable_counts(cur.eigenvalues), _unstable_counts(new.eigenvalues)
                 if a is not None and b is not None and abs(a[0] - b[0]) == 2 and a[1] == b[1]:
+                    g, g_ends = _hopf_test_function(cur.eigenvalues, new.eigenvalues, h)
                     special.append(self._locate(
                         "hopf", cur, h,
-                        lambda p: _unstable_counts(p.eigenvalues)[0] == a[0], k)
+                        lambda p: _unstable_counts(p.eigenvalues)[0] == a[0], k, g=g,
+                        g_ends=g_ends)
                         if locate else SpecialPoint("hopf", new.lam, new.u, k))
             det_prev = det_new
             pts.append(new)
@@ -342,15 +345,35 @@ class Continuation:
                 h = min(h_max, 1.5 * h)
         return Branch(pts, special, message, time.perf_counter() - t0)
 
-    def _locate(self, kind, cur, h, same_side, k, tol=1e-8, max_halvings=60) -> SpecialPoint:
-        """Bisection on the arclength step from ``cur``: ``same_side(point)`` is True while the
-        indicator still has its value at ``cur``."""
+    def _locate(self, kind, cur, h, same_side, k, g=None, g_ends=None, tol=1e-8,
+                max_steps=60) -> SpecialPoint:
+        """Locate the special point between ``cur`` (arclength step 0) and the accepted point at
+        step ``h``: ``same_side(point)`` is True while the indicator still has its value at
+        ``cur``; it keeps the bracket [lo, hi] (the module doc).
+
+        With a test function ``g(point, s)`` (continuous along the branch, of one sign on each
+        side; ``g_ends`` its values at steps 0 and h), the trial steps are regula falsi with the
+        Illinois modification (Dowell & Jarratt 1971: the end that stays has its value halved),
+        converging superlinearly: about 6 corrector solves a point where bisection takes 25.
+        It stops when the bracket or the last step is below ``tol`` relative in lam, and tracks
+        ``tol`` far more closely than that bound: the step is the error of the previous iterate.
+        Without ``g``, or once a trial's g disagrees with the indicator, it bisects."""
         yc = np.concatenate([cur.u, [cur.lam]])
+        tmax = np.max(np.abs(cur.tangent))
         lo, hi = 0.0, h
-        best = None
-        for _ in range(max_halvings):
-            mid = 0.5 * (lo + hi)
-            res = self.correct(yc + mid * cur.tangent, cur.tangent, max_iter=12,
+        glo, ghi = g_ends if g is not None else (None, None)
+        if g is not None and not (np.isfinite(glo) and np.isfinite(ghi) and glo * ghi < 0):
+            g = None
+        side = 0  # -1: lo moved last, 1: hi moved last (Illinois)
+        best, s_prev = None, None
+        for _ in range(max_steps):
+            if g is not None:
+                s = hi - ghi * (hi - lo) / (ghi - glo)
+                if not lo < s < hi:
+                    s = 0.5 * (lo + hi)
+            else:
+                s = 0.5 * (lo + hi)
+            res = self.correct(yc + s * cur.tangent, cur.tangent, max_iter=12,
                                tol=min(1e-12, 1e-2 * self._tol))
             if res is None:
                 break
@@ -358,12 +381,31 @@ class Continuation:
             tm = self.tangent(ym[:-1], ym[-1], cur.tangent, jac=res[3])
             pm = self._point(ym, tm)
             best = pm
-            if same_side(pm):
-                lo = mid
+            lo_side = same_side(pm)
+            if g is not None:
+                gm = g(pm, s)
+                if not np.isfinite(gm) or (gm * glo > 0) != lo_side or gm == 0.0:
+                    g = None  # the test function lost the crossing: bisect from here
+            if lo_side:
+                lo = s
+                if g is not None:
+                    glo = gm
+                    if side == -1:
+                        ghi *= 0.5
+                side = -1
             else:
-                hi = mid
-            if (hi - lo) * np.max(np.abs(cur.tangent)) < tol * max(1.0, abs(cur.lam)):
+                hi = s
+                if g is not None:
+                    ghi = gm
+                    if side == 1:
+                        glo *= 0.5
+                side = 1
+            scale = tol * max(1.0, abs(cur.lam))
+            if (hi - lo) * tmax < scale:
                 break
+            if g is not None and s_prev is not None and abs(s - s_prev) * tmax < scale:
+                break
+            s_prev = s
         if best is None:
             return SpecialPoint(kind, cur.lam, cur.u, k, {"located": False})
         info = {"located": True}
@@ -374,3 +416,38 @@ class Continuation:
                 j = int(np.argmin(np.abs(cpx.real)))
                 info["frequency_rad_s"] = float(abs(cpx[j].imag))
         return SpecialPoint(kind, best.lam, best.u, k, info)
+
+
+def _upper_complex(eigs):
+    """The eigenvalues with Im > 1e-6 max|lambda| (one of each complex pair), as in
+    :func:`_unstable_counts`."""
+    eigs = np.asarray(eigs)
+    scale = max(1.0, float(np.max(np.abs(eigs))))
+    return eigs[eigs.imag > 1e-6 * scale]
+
+
+def _hopf_test_function(e0, e1, h):
+    """g(point, s) = the real part of the crossing pair, followed from the eigenvalues e0 at step
+    0 to e1 at step h: the pair of e0 whose nearest partner in e1 has the other sign of real part
+    (None unless exactly one pair does); at step s, the eigenvalue nearest to the straight line
+    between the two.  Returns (g, (g(0), g(h))) or (None, None)."""
+    a, b = _upper_complex(e0), _upper_complex(e1)
+    if len(a) == 0 or len(b) == 0:
+        return None, None
+    pairs = []
+    for x in a:
+        y = b[int(np.argmin(np.abs(b - x)))]
+        if x.real * y.real < 0:
+            pairs.append((x, y))
+    if len(pairs) != 1:
+        return None, None
+    x, y = pairs[0]
+
+    def g(p, s):
+        c = _upper_complex(p.eigenvalues)
+        if len(c) == 0:
+            return math.nan
+        target = x + (y - x) * (s / h)
+        return float(c[int(np.argmin(np.abs(c - target)))].real)
+
+    return g, (float(x.real), float(y.real))

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ._dense import dense
+from ._dense import NumpyFunction
 from ._threads import single_threaded
 
 #: the reduced Jacobian Functions of the models used last (weakly keyed: a model that is no
@@ -167,13 +167,26 @@ def compile_reduced_jacobian(model):
     return out
 
 
+#: NumPy evaluators (:class:`eqsolve._dense.NumpyFunction`) of the block Functions above, per
+#: model: (the Function they wrap, the evaluator)
+_EVALUATORS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _evaluator(model, fun):
+    got = _EVALUATORS.get(model)
+    if got is None or got[0] is not fun:
+        got = (fun, NumpyFunction(fun, vectors=()))
+        _cache_put(_EVALUATORS, model, got)
+    return got[1]
+
+
 def _blocks(model, X, w, p):
     """(fX, fz, gX, gz) as dense arrays: compiled on the compact graph when
     :func:`compile_reduced_jacobian` was called for ``model``, else the SX Function."""
     got = _COMPILED_CACHE.get(model)
     if got:
-        return tuple(dense(a) for a in got(X, w, model.extended_params(p)))
-    return tuple(dense(a) for a in reduced_jacobian_functions(model)(X, w, p))
+        return _evaluator(model, got)(X, w, model.extended_params(p))
+    return _evaluator(model, reduced_jacobian_functions(model))(X, w, p)
 
 
 def _solve_gz(gz, gX):

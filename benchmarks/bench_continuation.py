@@ -1,6 +1,7 @@
 """Continuation speed against brute force.
 
     python benchmarks/bench_continuation.py [--panels 101] [--boundary-panels 41] [--skip-boundary]
+        [--compile] [--busy] [--against DIR [--rounds 2]]
 
 Prints
 * points per second along a one-parameter branch (nut spanwise position, 8..30 mm) at ``--panels``
@@ -11,6 +12,12 @@ Prints
   of flight), and the brute-force time to resolve the boundary to the same spacing as the traced
   curves (their median point spacing, as a square grid over the same box), as a ratio
   (target >= 100x in favour of continuation).
+
+``--against DIR`` (an unpacked copy of another version, e.g. ``git archive 63dd8f1 | tar -x -C
+DIR``) instead measures the branch (plain SX and compiled) A/B: this script in child processes,
+alternating between the package in DIR and this checkout's (``--rounds`` each, ``--busy`` beside
+all of them), and prints both versions' points per CPU second, their ratio, and how far the
+branch points, their largest real eigenvalue and the special points moved between the versions.
 """
 
 from __future__ import annotations
@@ -47,9 +54,97 @@ def main(argv=None):
     ap.add_argument("--busy", action="store_true",
                     help="run one other CPU-bound process beside the benchmark (the issue's "
                          "targets are stated that way)")
+    ap.add_argument("--against", metavar="DIR",
+                    help="A/B against the package in DIR (module doc)")
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--json", help=argparse.SUPPRESS)  # a child of --against: write the branch
     args = ap.parse_args(argv)
+    if args.json:
+        return _branch_json(args)
     with busy(args.busy):
-        return _run(args)
+        return _ab(args) if args.against else _run(args)
+
+
+def _setup(panels):
+    base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
+    model = SamaraModel(dataclasses.replace(base, panels=panels), "default")
+    prob = EquilibriumProblem(model)
+    res = prob.solve(stability=False)
+    eq = next(e for e in (prob.describe(r.unknowns) for r in res.equilibria)
+              if classify(e) == "autorotation")
+    return model, prob, eq
+
+
+def _branch_json(args):
+    """The plain SX and the compiled branch of the package first on sys.path, as JSON."""
+    import json
+
+    import eqsolve
+
+    model, prob, eq = _setup(args.panels)
+    out = {"package": os.path.dirname(os.path.abspath(eqsolve.__file__))}
+    for name, compile_ in (("plain", False), ("compiled", True)):
+        cont = EquilibriumContinuation(prob, "nut.position[1]", scale=0.022, compile=compile_)
+        if compile_:
+            compile_reduced_jacobian(model)
+        w, c, br = _branch_rates(cont, eq, args.repeat)
+        out[name] = {"wall": w, "cpu": c, "n": br.n_points, "values": br.values.tolist(),
+                     "max_real": [r["max_real_eigenvalue_1_s"] for r in br.rows],
+                     "special": [[s["kind"], s["nut.position[1]"]] for s in br.special]}
+    with open(args.json, "w") as fh:
+        json.dump(out, fh)
+    return 0
+
+
+def _ab(args):
+    import json
+    import subprocess
+    import tempfile
+
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = {"before": os.path.abspath(args.against), "after": here}
+    print(f"{os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.2f}; busy process "
+          f"beside: {'yes' if args.busy else 'no'}; A/B, {args.rounds} alternating rounds of "
+          f"{args.repeat} runs, before = {trees['before']}, after = {trees['after']}")
+    got = {k: [] for k in trees}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.rounds):
+            for k, tree in trees.items():
+                f = os.path.join(tmp, f"{k}{r}.json")
+                env = dict(os.environ, PYTHONPATH=tree)
+                subprocess.run([sys.executable, os.path.abspath(__file__), "--json", f,
+                                "--panels", str(args.panels), "--repeat", str(args.repeat)],
+                               env=env, check=True, cwd=tmp)
+                with open(f) as fh:
+                    got[k].append(json.load(fh))
+    for path in ("plain", "compiled"):
+        med = {}
+        for k in trees:
+            cpu = [d[path]["cpu"] for d in got[k]]
+            wall = [d[path]["wall"] for d in got[k]]
+            med[k] = statistics.median(cpu)
+            print(f"  {path:8s} {k:6s}: {got[k][0][path]['n']} points, points per CPU second "
+                  f"{', '.join(f'{x:.0f}' for x in cpu)} (wall {', '.join(f'{x:.0f}' for x in wall)})"
+                  f"{' (package ' + got[k][0]['package'] + ')' if path == 'plain' else ''}")
+        a, b = got["before"][0][path], got["after"][0][path]
+        line = f"  {path:8s} after / before {med['after'] / med['before']:.2f}x CPU"
+        if a["n"] == b["n"]:
+            dv = np.max(np.abs(np.subtract(a["values"], b["values"])) / np.abs(a["values"]))
+            de = np.max(np.abs(np.subtract(a["max_real"], b["max_real"]))
+                        / np.maximum(1.0, np.abs(a["max_real"])))
+            line += (f"; the same {a['n']} points: parameter values within {dv:.1e}, largest real "
+                     f"eigenvalue within {de:.1e} (relative)")
+        else:
+            line += f"; point counts differ: {a['n']} -> {b['n']}"
+        print(line)
+        ka, kb = [s[0] for s in a["special"]], [s[0] for s in b["special"]]
+        sa, sb = np.array([s[1] for s in a["special"]]), np.array([s[1] for s in b["special"]])
+        ds = (f"{np.max(np.abs(sa - sb) / np.abs(sa)):.1e}" if ka == kb and len(sa)
+              else "n/a")
+        print(f"  {path:8s} special points before {ka}, after {kb}; parameter moved by at "
+              f"most {ds} (relative)")
+    print(f"load average now {os.getloadavg()[0]:.2f}")
+    return 0
 
 
 def _branch_rates(cont, eq, repeat):
@@ -67,12 +162,7 @@ def _run(args):
     print(f"{os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.2f}; "
           f"busy process beside: {'yes' if args.busy else 'no'}")
     base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
-    seed = dataclasses.replace(base, panels=args.panels)
-    model = SamaraModel(seed, "default")
-    prob = EquilibriumProblem(model)
-    res = prob.solve(stability=False)
-    eq = next(e for e in (prob.describe(r.unknowns) for r in res.equilibria)
-              if classify(e) == "autorotation")
+    model, prob, eq = _setup(args.panels)
     cont = EquilibriumContinuation(prob, "nut.position[1]", scale=0.022)
     w_pl, c_pl, br = _branch_rates(cont, eq, args.repeat)
     print(f"one-parameter branch at {args.panels} panels (plain SX): {br.n_points} points, "

@@ -172,12 +172,22 @@ def compile_reduced_jacobian(model):
 _EVALUATORS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-def _evaluator(model, fun):
+def _evaluator(model, fun, vectors=()):
     got = _EVALUATORS.get(model)
-    if got is None or got[0] is not fun:
-        got = (fun, NumpyFunction(fun, vectors=()))
+    if got is None:
+        got = {}
         _cache_put(_EVALUATORS, model, got)
-    return got[1]
+    ev = got.get(fun.name())
+    if ev is None or ev[0] is not fun:
+        ev = got[fun.name()] = (fun, NumpyFunction(fun, vectors=vectors))
+    return ev[1]
+
+
+def _extended_params(model, p):
+    """:meth:`SamaraModel.extended_params` (the same Function, the same numbers) through a NumPy
+    evaluator: at a new parameter value per point (a branch), the DM conversion cost more than
+    the geometry itself."""
+    return _evaluator(model, model.geometry_function(), vectors=(0,))(p)[0]
 
 
 def _blocks(model, X, w, p):
@@ -185,7 +195,7 @@ def _blocks(model, X, w, p):
     :func:`compile_reduced_jacobian` was called for ``model``, else the SX Function."""
     got = _COMPILED_CACHE.get(model)
     if got:
-        return _evaluator(model, got)(X, w, model.extended_params(p))
+        return _evaluator(model, got)(X, w, _extended_params(model, p))
     return _evaluator(model, reduced_jacobian_functions(model))(X, w, p)
 
 

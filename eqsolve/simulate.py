@@ -22,6 +22,28 @@ omega_b (3, rad/s)] and z the N strip induced velocities (m/s), by SUNDIALS IDAS
   as falling the remaining height at 0.5 m/s (``SLOW_DESCENT_M_S``, in powers of two of 1 s),
   then the next run starts from its end; ``steady.stop`` checks every 1 s; ``chunk`` restarts
   IDAS every chunk (the behaviour of 0.2.0).  The quaternion is renormalised between runs.
+* **Newton matrix.**  IDAS solves cj [I 0; 0 0] - [fx fz; gx D] at every Newton iteration, with
+  fx, fz, gx, D the blocks of d(ode, alg)/d(x, z) and D diagonal (each strip's balance depends on
+  its own induced velocity).  Factorised in IDAS's natural order (x first) the dense coupling
+  rows and columns fill the whole (13 + N)^2 matrix: at 101 panels the sparse QR and its solves
+  took ~40 % of a compiled run (perf).  The compiled DAE therefore hands IDAS its Jacobian in the
+  block form [fx - fz D^-1 gx, 0; gx, D] (:func:`_schur_jacobian`): block lower triangular, it
+  factorises without fill, and its x block is the exact Schur complement, so a Newton step
+  differs from the exact one only by the term fz D^-1 r_z of the algebraic residual r_z, which
+  the first iteration's exact z update makes second order.  The Newton iterates converge to
+  the same corrector (IDAS's convergence test is unchanged); measured at 101 panels, 10 s of
+  the tilted release at rtol 1e-6: ~13 % more residuals, twice the Jacobian updates, 1.5-1.7x
+  less CPU in all, and the same error against a tight reference (median over 9 starts 1e-12
+  rad/s apart: 2.0e-4 against 2.8e-4 with the exact matrix).  The plain path keeps CasADi's
+  exact AD Jacobian.
+* **Reduced ODE.** Without induction (``no_induction``) the algebraic equations are z = 0
+  exactly (checked on the SX graph).  With ``codegen`` the ODE at z = 0 then goes to CVODES (BDF,
+  Newton, the compiled ODE and its compiled Jacobian d(ode)/dx): the same BDF method on 13
+  states instead of 13 + N, whose error norm is not diluted by N algebraic components that carry
+  no error (IDAS's weighted RMS norm divides by 13 + N).  Measured at 101 panels, 3 s of the
+  tilted vertical release: ~1.5x less CPU than IDAS on the same compiled functions at equal
+  final-state error (``benchmarks/bench_simulate.py``).  The plain path stays on IDAS (its
+  trajectories unchanged).
 * **Failures.** IDAS may take at most ``max_num_steps`` steps per output interval (by default a
   mean step of 5 us, ``MIN_MEAN_STEP_S``): a step-size collapse (a runaway spin, a singular
   state) fails after ~1,000 steps per sample instead of grinding through 100,000.  An IDAS error
@@ -338,6 +360,14 @@ class Simulator:
             # the compiled compact DAE takes pg = [p; geometry(p)]: the parameter-only
             # geometry once per integration, not at every residual
             self._extended = extended
+        # compiled, with algebraic equations that are z = 0 identically (no induction): the ODE
+        # at z = 0 goes to CVODES (module docstring, *Reduced ODE*); the plain path stays IDAS
+        self.reduced = codegen and self._plugin == "idas" and _alg_is_identity(model)
+        self._ivp = self._dae
+        if self.reduced:
+            self._plugin = "cvodes"
+            self._opts.pop("calc_ic", None)
+            self._ivp = _reduced_ode(self._dae, model)
         zs = ca.SX.sym("z", model.n)
         xs = ca.SX.sym("x", NX)
         ps = ca.SX.sym("p", len(model.param_names))
@@ -347,6 +377,12 @@ class Simulator:
                                         {"abstol": 1e-12, "max_iter": 50,
                                          "error_on_fail": False})
         self._ode_map: dict[int, ca.Function] = {}
+
+    @property
+    def plugin(self) -> str:
+        """The SUNDIALS integrator used: ``"idas"``, or ``"cvodes"`` (dynamic inflow; the
+        reduced ODE of a compiled model without induction)."""
+        return self._plugin
 
     @property
     def model(self) -> SamaraModel:
@@ -361,7 +397,7 @@ class Simulator:
         F = self._integrators.pop(n, None)
         if F is None:
             grid = self.dt * np.arange(1, n + 1)
-            F = ca.integrator(f"sim{n}", self._plugin, self._dae, 0.0, grid, self._opts)
+            F = ca.integrator(f"sim{n}", self._plugin, self._ivp, 0.0, grid, self._opts)
             while len(self._integrators) >= self.MAX_GRIDS:
                 self._integrators.pop(next(iter(self._integrators)))  # least recently used
         self._integrators[n] = F  # (re)inserted last: the dict's order is the use order
@@ -375,6 +411,9 @@ class Simulator:
             r = F(x0=np.concatenate([x0, z0]), p=p)
             XW = np.array(r["xf"]).T.reshape(n, NX + self.model.n)
             return XW[:, :NX], XW[:, NX:]
+        if self.reduced:
+            r = F(x0=x0, p=p)
+            return np.array(r["xf"]).T.reshape(n, NX), np.zeros((n, self.model.n))
         r = F(x0=x0, z0=z0, p=p)
         return (np.array(r["xf"]).T.reshape(n, NX),
                 np.array(r["zf"]).T.reshape(n, self.model.n))
@@ -422,7 +461,7 @@ def _compiled_dae(dae: dict, model: SamaraModel | None = None):
 
     compact = model.integrator_functions(extended=True) if model is not None else None
     if compact is not None:
-        return compile_function(compact[0], jacobian=compact[1]), True
+        return compile_function(compact[0], jacobian=_schur_jacobian(compact[1])), True
 
     x = dae["x"]
     z = dae.get("z", ca.SX(0, 1))
@@ -433,6 +472,43 @@ def _compiled_dae(dae: dict, model: SamaraModel | None = None):
                                                             ca.SX(0, 1)],
                     ca.dyn_in(), ca.dyn_out())
     return compile_function(f, with_jacobian=True), False
+
+
+def _schur_jacobian(jac: ca.Function) -> ca.Function:
+    """The DAE Jacobian (signature of ``Function.jacobian()``) in the form whose Newton matrix
+    factorises without fill (module docstring, *Newton matrix*): d(ode)/dx replaced by the Schur
+    complement fx - fz D^-1 gx, d(ode)/dz by a structural zero; gx = d(alg)/dx and the diagonal
+    D = d(alg)/dz unchanged.  Returned unchanged when d(alg)/dz is not diagonal."""
+    names = jac.name_out()
+    k = {nm: i for i, nm in enumerate(names)}
+    if not jac.sparsity_out(k["jac_alg_z"]).is_diag():
+        return jac
+    ins = jac.mx_in()
+    outs = jac.call(ins)
+    fx, fz, gx, gz = (outs[k[nm]] for nm in ("jac_ode_x", "jac_ode_z", "jac_alg_x", "jac_alg_z"))
+    outs[k["jac_ode_x"]] = fx - ca.mtimes(fz, gx / ca.repmat(ca.diag(gz), 1, gx.size2()))
+    outs[k["jac_ode_z"]] = ca.MX(*fz.shape)
+    return ca.Function(jac.name(), ins, outs, jac.name_in(), names)
+
+
+def _alg_is_identity(model: SamaraModel) -> bool:
+    """Whether the algebraic equations are alg(x, z, p) = z exactly (the ``no_induction``
+    presets: the induced velocities are zero), checked on the SX graph, element by element."""
+    alg, z = model.dae.get("alg"), model.sym_z
+    if alg is None or model.n == 0 or alg.shape != z.shape:
+        return False
+    return all(ca.is_equal(alg[k], z[k]) for k in range(model.n))
+
+
+def _reduced_ode(dae, model: SamaraModel):
+    """The ODE dx/dt = ode(x, 0, p) for CVODES when alg = z (:func:`_alg_is_identity`): an MX
+    call of the compiled DAE ``dae`` at z = 0, whose Jacobian d(ode)/dx CasADi takes from the
+    compiled Jacobian in the same library (the d/dp blocks, NaN there, are not asked for: CVODES
+    computes no sensitivities here)."""
+    x = ca.MX.sym("x", NX)
+    p = ca.MX.sym("p", dae.size1_in(3))
+    ode = dae(0.0, x, ca.DM.zeros(model.n), p, ca.DM(0, 1))[0]
+    return {"x": x, "p": p, "ode": ode}
 
 
 def get_simulator(model, rtol, atol, dt, n_chunk, codegen=False) -> Simulator:
@@ -687,7 +763,8 @@ def simulate(model: SamaraModel, duration: float, *, x0=None, release=None, p=No
     ground_time = None
     stats = {"chunks": 0, "idas_runs": 0, "initial_alg_residual": res0, "output_spacing_s": dt,
              "chunk_s": None if chunk is None else n_chunk * dt, "codegen": bool(codegen),
-             "compile_time_s": sim.compile_time_s,
+             "compile_time_s": sim.compile_time_s, "integrator": sim.plugin,
+             "reduced_ode": sim.reduced,
              "max_steps_per_output_interval": sim.max_num_steps}
     bar = ProgressBar(duration) if progress is True else None
     t_now, x, z = 0.0, x_init.copy(), z_init

@@ -69,7 +69,7 @@ def test_runaway_fails_early_in_one_line():
 
 
 @pytest.mark.slow  # a real gcc compile (a few s at any panel count; more on a busy machine)
-@pytest.mark.parametrize("physics", ["default", "default_0.2"])
+@pytest.mark.parametrize("physics", ["default", "default_0.2", "no_induction"])
 def test_compiled_dae_integrates_the_same_numbers(tmp_path, monkeypatch, physics):
     # generated C of the compact graph (the mapped strip kernel, its Jacobian by the chain rule),
     # the same IDAS.  Its residual is the SX one bit for bit and its Jacobian the AD one to
@@ -82,7 +82,9 @@ def test_compiled_dae_integrates_the_same_numbers(tmp_path, monkeypatch, physics
     # draws (0.4.0's xfail: compiled 3557 against plain 537).  So the errors against a tight
     # reference are compared as medians over such starts: measured 0.84-1.25 apart
     # (15 starts, six spacings of the starts, both physics); a compiled DAE that integrated
-    # another model, parameters or tolerances moves them by far more than a factor 2.  The
+    # another model, parameters or tolerances moves them by far more than a factor 2.  Without
+    # induction the compiled model integrates its ODE at z = 0 with CVODES (eqsolve.simulate,
+    # *Reduced ODE*), not IDAS: another integrator of the same equations, so the same test.  The
     # compile is cached on disk, so a second simulator (another grid) loads it
     monkeypatch.setenv("SAMARA_CACHE", str(tmp_path))
     mdl = SamaraModel(dataclasses.replace(load_seed("mahogany_reference"), panels=7), physics)
@@ -94,6 +96,8 @@ def test_compiled_dae_integrates_the_same_numbers(tmp_path, monkeypatch, physics
         plain = simulate(mdl, 1.0, x0=x0)
         compiled = simulate(mdl, 1.0, x0=x0, codegen=True)
         assert plain.success and compiled.success and compiled.stats["codegen"]
+        # without induction (alg = z) the compiled model integrates its ODE at z = 0 (CVODES)
+        assert compiled.stats["reduced_ode"] == (physics == "no_induction")
         own.append(_tol_units(tight.x, plain.x, 1e-6, 1e-8))
         comp.append(_tol_units(tight.x, compiled.x, 1e-6, 1e-8))
     assert compiled.stats["compile_time_s"] > 0

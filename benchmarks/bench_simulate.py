@@ -12,9 +12,15 @@ reference; and 10 s of flight with the default physics.
     error is interpolated in log-log between the tolerances that bracket the target error.  scipy
     gets the fastest right-hand side available to it from Python: the CasADi SX Function (and its
     exact Jacobian for the implicit methods).
+    With ``--codegen`` also ``simulate(codegen=True)``, which for this physics (alg = z) integrates
+    the compiled ODE at z = 0 with CVODES ("CVODES C"; :mod:`eqsolve.simulate`, *Reduced ODE*); the
+    ratio is the fastest SUNDIALS route against the best scipy route.
 (2) 10 s of flight, ``default`` physics (N induced velocities as algebraic states): ``simulate``
     wall time (integrator built beforehand; the build time printed separately), plain SX and, with
-    ``--codegen``, on the compiled DAE (compile or disk-cache load time printed).
+    ``--codegen``, on the compiled DAE (compile or disk-cache load time printed), A/B in the same
+    run against the compiled DAE with IDAS's exact Newton matrix (the 0.4.1 path; the default now
+    hands IDAS the block-triangular Schur form, :mod:`eqsolve.simulate`, *Newton matrix*), with
+    IDAS's counters (steps, residuals, Jacobians and the CPU inside them).
 
 Every line carries the load average; ratios are measured in the same run; the flight lines also
 give the CPU time of this single-threaded process (what a free core would take).
@@ -43,6 +49,7 @@ from eqsolve.simulate import get_simulator, release_state, simulate
 RELEASE = {"kind": "vertical", "tilt_deg": 5.0}
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
 TARGET_ERRORS = (1e-4, 1e-6)
+SUNDIALS = ("IDAS", "CVODES C")
 
 
 def load() -> float:
@@ -148,13 +155,14 @@ def compare(seed, a):
     if a.codegen:
         t0 = time.perf_counter()
         idas_run(1e-6, True)
-        print(f"  (compiled DAE: compile or disk-cache load {time.perf_counter() - t0:.1f} s)")
+        print(f"  (compiled DAE: compile or disk-cache load {time.perf_counter() - t0:.1f} s; "
+              f"simulate(codegen=True) integrates the reduced ODE with CVODES)")
         for rtol in RTOLS:
             idas_run(rtol, True)
             t, x = med(lambda: idas_run(rtol, True), a.repeats)
             e = err_of(x, ref)
-            curves.setdefault("IDAS C", []).append((e, t))
-            print(f"{'IDAS C':8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}", flush=True)
+            curves.setdefault("CVODES C", []).append((e, t))
+            print(f"{'CVODES C':8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}", flush=True)
     for method in a.methods:
         for rtol in RTOLS:
             if method in ("Radau", "BDF") and rtol < 1e-8:
@@ -169,10 +177,10 @@ def compare(seed, a):
           f" {'ratio':>7s} {'target':>7s}")
     for e_t in TARGET_ERRORS:
         ts = {k: time_at_error(c, e_t) for k, c in curves.items()}
-        sc = [v for k, v in ts.items() if not k.startswith("IDAS") and v is not None]
+        sc = [v for k, v in ts.items() if k not in SUNDIALS and v is not None]
         best = min(sc) if sc else None
-        fastest = min(v for k, v in ts.items() if k.startswith("IDAS") and v is not None) \
-            if any(k.startswith("IDAS") and v is not None for k, v in ts.items()) else None
+        su = [v for k, v in ts.items() if k in SUNDIALS and v is not None]
+        fastest = min(su) if su else None
         ratio = best / fastest if best and fastest else None
         row = " ".join(f"{v:8.3f}" if v is not None else f"{'-':>8s}" for v in ts.values())
         print(f"{e_t:7.0e} {row} {best if best else float('nan'):11.3f} "
@@ -197,16 +205,45 @@ def flight(seed, a):
     print(f"  IDAS plain SX, restarted every 1 s      {t1:8.3f} s  load {load():.2f}  "
           f"(ratio restarted / one run {t1 / t:.2f}x)")
     if a.codegen:
+        import eqsolve.simulate as sim_mod
+
         t0 = time.perf_counter()
         get_simulator(mdl, 1e-6, 1e-8, 1 / 200, 200, True)
         simulate(mdl, 10.0, release=RELEASE, height=H, codegen=True)
         print(f"  compile or cache load (gcc -O1)         {time.perf_counter() - t0:8.3f} s")
-        tj, rj = med(lambda: simulate(mdl, 10.0, release=RELEASE, height=H, codegen=True),
-                     a.repeats)
-        print(f"  IDAS compiled DAE, one run              {tj:8.3f} s  (CPU {CPU['last']:.3f} s)  "
-              f"load {load():.2f}  "
-              f"(max |x_jit - x_plain| {np.max(np.abs(rj.x - r.x)):.1e})  target <= 0.1 s: "
-              f"{'met' if tj <= 0.1 else 'NOT met'}")
+        # the A/B: a simulator on the compiled DAE with the exact Jacobian (0.4.1's Newton matrix)
+        schur = sim_mod._schur_jacobian
+        sim_mod._schur_jacobian = lambda jac: jac
+        try:
+            exact = sim_mod.Simulator(mdl, 1e-6, 1e-8, 1 / 200, 200, True)
+        finally:
+            sim_mod._schur_jacobian = schur
+        new = get_simulator(mdl, 1e-6, 1e-8, 1 / 200, 200, True)
+        key = (1e-6, 1e-8, 1 / 200, 200, True)
+        rows = {}
+        for _ in range(a.repeats):  # alternating, so that both see the same load
+            for name, s in (("exact", exact), ("schur", new)):
+                sim_mod._SIMULATORS[mdl][key] = s
+                tj, rj = med(lambda: simulate(mdl, 10.0, release=RELEASE, height=H,
+                                              codegen=True), 1)
+                rows.setdefault(name, []).append((tj, CPU["last"], rj))
+        sim_mod._SIMULATORS[mdl][key] = new
+        for name, label in (("exact", "compiled DAE, exact Newton matrix"),
+                            ("schur", "compiled DAE, Schur Newton matrix")):
+            tj = statistics.median(r[0] for r in rows[name])
+            cj = statistics.median(r[1] for r in rows[name])
+            rj = rows[name][-1][2]
+            s = exact if name == "exact" else new
+            st = s.chunk_integrator(2000).stats()
+            print(f"  IDAS {label} {tj:8.3f} s  (CPU {cj:.3f} s)  load {load():.2f}  "
+                  f"(max |x_jit - x_plain| {np.max(np.abs(rj.x - r.x)):.1e})  target <= 0.1 s: "
+                  f"{'met' if tj <= 0.1 else 'NOT met'}")
+            print(f"      IDAS: {st['nsteps']} steps, {st['nfevals']} residuals "
+                  f"({st['t_proc_daeF']:.3f} s CPU), {st['n_call_jacF']} Jacobians "
+                  f"({st['t_proc_jacF']:.3f} s CPU), {st['nniters']} Newton iterations")
+        ce = statistics.median(r[1] for r in rows["exact"])
+        cs = statistics.median(r[1] for r in rows["schur"])
+        print(f"  CPU ratio exact / Schur Newton matrix   {ce / cs:8.2f}x")
 
 
 if __name__ == "__main__":

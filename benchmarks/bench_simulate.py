@@ -22,8 +22,9 @@ reference; and 10 s of flight with the default physics.
     hands IDAS the block-triangular Schur form, :mod:`eqsolve.simulate`, *Newton matrix*), with
     IDAS's counters (steps, residuals, Jacobians and the CPU inside them).
 
-Every line carries the load average; ratios are measured in the same run; the flight lines also
-give the CPU time of this single-threaded process (what a free core would take).
+Every line carries the load average; ratios are measured in the same run; the equal-error table
+and the flight lines also give the CPU time of this single-threaded process (what a free core
+would take).
 Targets (issue 14):
 IDAS >= 10x faster than the best scipy route at equal accuracy; 10 s of default flight <= 0.1 s.
 """
@@ -144,13 +145,14 @@ def compare(seed, a):
     print(f"\n(1) {T:g} s of the tilted vertical release, physics no_induction; reference DOP853 "
           f"rtol 1e-12 ({t_ref:.1f} s); IDAS at 1e-12 differs from it by e = "
           f"{err_of(ref_idas, ref):.1e}")
-    curves = {}
+    curves, cpu = {}, {}  # (error, wall time) and (error, CPU time) per method
     print(f"{'method':8s} {'rtol':>7s} {'error e':>9s} {'time s':>8s} {'load':>6s}")
     for rtol in RTOLS:
         idas_run(rtol)  # builds (and caches) the integrator: not part of the time
         t, x = med(lambda: idas_run(rtol), a.repeats)
         e = err_of(x, ref)
         curves.setdefault("IDAS", []).append((e, t))
+        cpu.setdefault("IDAS", []).append((e, CPU["last"]))
         print(f"{'IDAS':8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}", flush=True)
     if a.codegen:
         t0 = time.perf_counter()
@@ -162,6 +164,7 @@ def compare(seed, a):
             t, x = med(lambda: idas_run(rtol, True), a.repeats)
             e = err_of(x, ref)
             curves.setdefault("CVODES C", []).append((e, t))
+            cpu.setdefault("CVODES C", []).append((e, CPU["last"]))
             print(f"{'CVODES C':8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}", flush=True)
     for method in a.methods:
         for rtol in RTOLS:
@@ -170,9 +173,15 @@ def compare(seed, a):
             t, (x, nfev) = med(lambda: scipy_run(method, rtol), a.scipy_repeats)
             e = err_of(x, ref)
             curves.setdefault(method, []).append((e, t))
+            cpu.setdefault(method, []).append((e, CPU["last"]))
             print(f"{method:8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}  nfev {nfev}",
                   flush=True)
-    print("\ntime at equal final-state error (log-log interpolation):")
+    for what, cv in (("wall", curves), ("CPU", cpu)):
+        equal_error_table(what, cv)
+
+
+def equal_error_table(what, curves):
+    print(f"\n{what} time at equal final-state error (log-log interpolation):")
     print(f"{'error':>7s} " + " ".join(f"{k:>8s}" for k in curves) + f" {'best scipy':>11s}"
           f" {'ratio':>7s} {'target':>7s}")
     for e_t in TARGET_ERRORS:

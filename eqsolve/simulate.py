@@ -32,7 +32,7 @@ omega_b (3, rad/s)] and z the N strip induced velocities (m/s), by SUNDIALS IDAS
   differs from the exact one only by the term fz D^-1 r_z of the algebraic residual r_z, which
   the first iteration's exact z update makes second order.  The Newton iterates converge to
   the same corrector (IDAS's convergence test is unchanged); measured at 101 panels, 10 s of
-  the tilted release at rtol 1e-6: ~13 % more residuals, twice the Jacobian updates, 1.5-1.7x
+  the tilted release at rtol 1e-6: ~13 % more residuals, twice the Jacobian updates, 1.5-1.8x
   less CPU in all, and the same error against a tight reference (median over 9 starts 1e-12
   rad/s apart: 2.0e-4 against 2.8e-4 with the exact matrix).  The plain path keeps CasADi's
   exact AD Jacobian.
@@ -41,9 +41,9 @@ omega_b (3, rad/s)] and z the N strip induced velocities (m/s), by SUNDIALS IDAS
   Newton, the compiled ODE and its compiled Jacobian d(ode)/dx): the same BDF method on 13
   states instead of 13 + N, whose error norm is not diluted by N algebraic components that carry
   no error (IDAS's weighted RMS norm divides by 13 + N).  Measured at 101 panels, 3 s of the
-  tilted vertical release: ~1.5x less CPU than IDAS on the same compiled functions at equal
-  final-state error (``benchmarks/bench_simulate.py``).  The plain path stays on IDAS (its
-  trajectories unchanged).
+  tilted vertical release: 1.5-2.5x less CPU than IDAS on the same compiled functions at equal
+  final-state error (rtol 1e-4 to 1e-9), 4x less than plain IDAS (``bench_simulate.py``).  The
+  plain path stays on IDAS (its trajectories unchanged).
 * **Failures.** IDAS may take at most ``max_num_steps`` steps per output interval (by default a
   mean step of 5 us, ``MIN_MEAN_STEP_S``): a step-size collapse (a runaway spin, a singular
   state) fails after ~1,000 steps per sample instead of grinding through 100,000.  An IDAS error

@@ -4,21 +4,28 @@
                                         [--max-cells 129] [--compile] [--busy]
 
 The optimiser (:func:`eqsolve.optimise.optimise`, its defaults: stability margin >= 0.1 1/s, class
-autorotation, the start grid, every round) is timed from the seed's root, NLP building included.
+autorotation, the start grid, every round) is timed from the seed's root, NLP building included,
+with its CPU time split into NLP builds, solves and the start grid.  Its result says what limits
+the optimum (``DesignResult.limited_by``).
 
 The brute force walks a uniform grid over the same (one-dimensional) design box: at each cell the
 root is carried from the neighbouring cell by warm-started Newton (:func:`eqsolve.boundary.
 march_root`, the optimiser's own start-grid step), then described, classified and linearised
 (eigenvalues), and the best cell that meets the same requirements (autorotation, |coning| below
 the steep limit, every eigenvalue's real part <= -margin) is its answer.  Grids of 9, 17, 33, ...
-cells are run until the best cell of the optimiser's feasible window (the feasible cells
-connected to its optimum) is within ``--rtol`` (relative) of its optimum, or up to ``--max-cells``;
-beyond that the cells needed are estimated from the objective's slope at the optimum (the optimum
-sits where a constraint becomes active, so the grid error is linear in the spacing: h <= rtol
-|f_opt| / |f'|), and the brute-force time is those cells times the measured time per cell.  A
-grid cell better than the optimum (another feasible window that the optimiser's start grid
-missed) is reported: the optimum is then local.  Prints the ratio brute force / optimiser, CPU and
-wall, and the load average.  ``--compile`` gives the grid the compiled warm
+cells are run up to ``--max-cells`` (the time per cell is the largest grid's).  The cells a
+uniform grid needs to be sure of ``--rtol`` (relative; its nearest cell is at most half a spacing
+from the optimum) come from the objective's local shape there, printed with the formula:
+
+* interior optimum (no constraint active, stationary along the branch): f - f* = f''/2 x^2, so
+  h = sqrt(8 rtol |f*| / f''), f'' by a central difference of warm solves at d* +- 1e-3;
+* a fold of the equilibrium branch: f - f* = c sqrt(x), so h = (rtol |f*| / c)^2;
+* an active constraint or bound: f is linear there, h = rtol |f*| / |f'|.
+
+When a grid of the sequence lands within rtol (by where its cells fall) that is printed too, with
+its own ratio.  A grid cell better than the optimum (another feasible window that the optimiser's
+start grid missed) is reported: the optimum is then local.  Prints the ratios brute force /
+optimiser, CPU and wall, and the load average.  ``--compile`` gives the grid the compiled warm
 Newton and stability Jacobian (the fastest brute force; the optimiser's NLP is SX either way).
 """
 
@@ -97,6 +104,86 @@ def _best(cells, d_opt=None):
     return min(feas) if feas else (math.inf, None)
 
 
+def _phases():
+    """Wrap the optimiser's phases (NLP builds, solves, the start grid) to add up their CPU
+    time; returns the totals and a function that restores the originals."""
+    t = {"NLP builds (DesignProblem.__init__: SX graph + IPOPT's derivatives)": [0, 0.0],
+         "solves (DesignProblem.solve: IPOPT, Newton polish, eigenvalues)": [0, 0.0],
+         "start grid (DesignProblem.stable_start)": [0, 0.0]}
+    names = list(t)
+    orig = {m: getattr(DesignProblem, m) for m in ("__init__", "solve", "stable_start")}
+
+    def wrap(m, key):
+        def f(self, *a, **k):
+            c0 = time.process_time()
+            try:
+                return orig[m](self, *a, **k)
+            finally:
+                t[key][0] += 1
+                t[key][1] += time.process_time() - c0
+        return f
+
+    for m, key in zip(orig, names):
+        setattr(DesignProblem, m, wrap(m, key))
+
+    def restore():
+        for m, f in orig.items():
+            setattr(DesignProblem, m, f)
+    return t, restore
+
+
+def _objective_at(prob, D, u, d_from, d):
+    """The descent speed of the root carried from ``u`` (at scaled design ``d_from``) to ``d``
+    by warm Newton (Newton's tolerance 1e-12), or None."""
+    u2 = march_root(prob, lambda x: D.p_of_d(np.array([x])), u, [d_from], [d])
+    return None if u2 is None else prob.describe(u2, D.p_of_d(np.array([d]))).descent_speed_m_s
+
+
+def _cells_from_shape(res, prob, D, d_opt, f_opt, rtol, cells):
+    """The cells a uniform grid over the unit box needs so that its nearest cell to the optimum
+    is within ``rtol`` (relative) of it, from the objective's local shape at the optimum (what
+    limits it, ``res.limited_by``): (cells, the formula with its numbers) or (None, why)."""
+    delta = 1e-3  # of the scaled box: a central difference, truncation error O(delta^2)
+    af = abs(f_opt)
+    if not res.active and not res.limit.get("colliding_eigenvalues_1_s") and \
+            not res.limited_by.startswith("a fold"):
+        # interior optimum: f = f_opt + f''/2 (d - d_opt)^2; the nearest cell is at most h/2
+        # away, so the grid is within rtol when f'' h^2 / 8 <= rtol |f_opt|
+        fp, fm = (_objective_at(prob, D, res.unknowns, d_opt, d_opt + s * delta) for s in (1, -1))
+        if fp is None or fm is None:
+            return None, "no root at d_opt +- delta for the curvature"
+        f2 = (fp + fm - 2 * f_opt) / delta ** 2
+        if not f2 > 0:
+            return None, f"curvature {f2:.3g} not positive at the interior optimum"
+        h = math.sqrt(8 * rtol * af / f2)
+        return int(math.ceil(1.0 / h)) + 1, (
+            f"interior optimum: h = sqrt(8 rtol |f| / f'') = sqrt(8 x {rtol:g} x {af:.5f} / "
+            f"{f2:.4g}) = {h:.3e} of the box, f'' = (f(d+e) + f(d-e) - 2 f(d)) / e^2 with "
+            f"e = {delta:g}")
+    if res.limited_by.startswith("a fold"):
+        # at a fold the objective moves as sqrt of the distance to it: f - f_opt = c sqrt(x)
+        # with x the distance into the window; a cell within h of the fold is within c sqrt(h)
+        for s_ in (1, -1):
+            f1 = _objective_at(prob, D, res.unknowns, d_opt, d_opt + s_ * delta)
+            if f1 is not None:
+                c = abs(f1 - f_opt) / math.sqrt(delta)
+                h = (rtol * af / c) ** 2
+                return int(math.ceil(1.0 / h)) + 1, (
+                    f"fold: h = (rtol |f| / c)^2 with c = |f(d +- e) - f(d)| / sqrt(e) = {c:.4g}"
+                    f", e = {delta:g}: h = {h:.3e}")
+        return None, "no root on either side of the fold"
+    # an active constraint (or bound): the objective is linear there, h <= rtol |f| / |f'|,
+    # f' from the two feasible cells of the window nearest the optimum
+    win = sorted((c for c in cells if c[2]), key=lambda c: abs(c[0] - d_opt))[:2]
+    if len(win) == 2 and win[0][0] != win[1][0]:
+        slope = abs((win[0][1] - win[1][1]) / (win[0][0] - win[1][0]))
+        h = rtol * af / max(slope, 1e-300)
+        return int(math.ceil(1.0 / h)) + 1, (
+            f"active constraint: h = rtol |f| / |f'| with f' = {slope:.4g} m/s per unit of the "
+            f"box (two feasible cells nearest the optimum): h = {h:.3e}")
+    return None, "no two feasible cells near the optimum to estimate a slope"
+
+
 def _run(args):
     print(f"{os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.2f}; "
           f"busy process beside: {'yes' if args.busy else 'no'}")
@@ -108,21 +195,28 @@ def _run(args):
     print(f"seed {seed.name}, {args.panels} panels, default physics; seed's root descent "
           f"{eq0.descent_speed_m_s:.5f} m/s; vary {args.vary}")
 
+    phases, restore = _phases()
     t0, c0 = time.perf_counter(), time.process_time()
-    res, _ = optimise(prob, eq0.unknowns, [args.vary])
+    try:
+        res, _ = optimise(prob, eq0.unknowns, [args.vary])
+    finally:
+        restore()
     t_opt, c_opt = time.perf_counter() - t0, time.process_time() - c0
-    t0 = time.perf_counter()
-    D = DesignProblem(prob, [args.vary], constraints=[("stability_margin", ">=",
-                                                       DEFAULT_MARGIN)],
-                      require_class="autorotation")
-    t_build = time.perf_counter() - t0
     if not res.success:
         print(f"optimiser failed ({res.reasons}); no ratio")
         return 1
     f_opt = res.objective
     print(f"optimiser: {t_opt:.2f} s wall, {c_opt:.2f} s CPU ({res.status}, {res.iterations} "
-          f"iterations); optimum {f_opt:.7f} m/s at {res.design}; one DesignProblem build "
-          f"{t_build:.2f} s wall")
+          f"iterations); optimum {f_opt:.7f} m/s at {res.design}; max Re "
+          f"{res.equilibrium.stability.max_real:+.4f} 1/s; limited by {res.limited_by}")
+    rest = c_opt - sum(v[1] for v in phases.values())
+    for k, (n_calls, tc) in phases.items():
+        print(f"  {k}: {n_calls} call(s), {tc:.2f} s CPU ({100 * tc / c_opt:.0f} %)")
+    print(f"  the rest (start points' eigenvalues, checks, what limits the optimum): "
+          f"{rest:.2f} s CPU ({100 * rest / c_opt:.0f} %)")
+    D = DesignProblem(prob, [args.vary], constraints=[("stability_margin", ">=",
+                                                       DEFAULT_MARGIN)],
+                      require_class="autorotation", build_solver=False)
 
     gprob = EquilibriumProblem(model, compile=True) if args.compile else prob
     d_seed = float(np.clip((D.p0[D.idx][0] - D.lo[0]) / D.scale[0], 0, 1))
@@ -151,30 +245,23 @@ def _run(args):
               f"the same branch that its start grid missed); the ratio below is for resolving "
               f"the optimiser's own optimum")
     n_last, _, err_last, tw_last, tc_last = rows[-1]
-    if abs(err_last) <= args.rtol:
-        n_need, how = n_last, "measured"
-    else:
-        # the optimum sits where a constraint becomes active (or at a bound), so the objective
-        # is linear there and a uniform grid is within rtol only with a spacing h <= rtol
-        # |f_opt| / |f'|; f' from the two feasible cells of the window nearest the optimum
-        win = sorted((c for c in cells if c[2]), key=lambda c: abs(c[0] - d_opt))[:2]
-        if len(win) == 2 and win[0][0] != win[1][0]:
-            slope = abs((win[0][1] - win[1][1]) / (win[0][0] - win[1][0]))
-            h = args.rtol * abs(f_opt) / max(slope, 1e-300)
-            n_need = int(math.ceil(1.0 / h)) + 1
-            how = (f"estimated: the objective's slope at the optimum {slope:.3g} m/s per unit "
-                   f"of the box needs a spacing of {h:.2e}")
-        else:
-            n_need, how = None, "no two feasible cells near the optimum to estimate a slope"
-    if n_need is None:
-        print(f"brute force: {how}; no ratio")
-        return 0
     per_w, per_c = tw_last / n_last, tc_last / n_last
-    t_bf, c_bf = n_need * per_w, n_need * per_c
-    print(f"brute force to {args.rtol:g} relative: {n_need} cells ({how}), {t_bf:.1f} s wall, "
-          f"{c_bf:.1f} s CPU")
-    print(f"ratio brute force / optimiser: {t_bf / t_opt:.1f}x wall, {c_bf / c_opt:.1f}x CPU "
-          f"(target >= 50x); load average now {os.getloadavg()[0]:.2f}")
+    n_shape, how = _cells_from_shape(res, prob, D, d_opt, f_opt, args.rtol, cells)
+    out = []
+    if n_shape is not None:
+        out.append((n_shape, f"estimated from the optimum's local shape ({how})"))
+    else:
+        print(f"brute force: no estimate from the local shape ({how})")
+    if abs(err_last) <= args.rtol:
+        out.append((n_last, f"measured: the first grid of 9, 17, 33, ... cells within "
+                            f"{args.rtol:g} (depends on where its cells happen to fall)"))
+    for n_need, text in out:
+        t_bf, c_bf = n_need * per_w, n_need * per_c
+        print(f"brute force to {args.rtol:g} relative: {n_need} cells, {text}; {t_bf:.1f} s "
+              f"wall, {c_bf:.1f} s CPU at {per_c * 1e3:.1f} ms CPU a cell")
+        print(f"  ratio brute force / optimiser: {t_bf / t_opt:.2f}x wall, {c_bf / c_opt:.2f}x "
+              f"CPU (target >= 50x)")
+    print(f"load average now {os.getloadavg()[0]:.2f}")
     return 0
 
 

@@ -21,7 +21,26 @@ is far from the margin there can still reach it at the optimum, and starting wit
 left IPOPT to restart from an unstable iterate, which failed); after each solve every eigenvalue of
 the optimum is checked, and a violating mode the NLP did not carry (two real eigenvalues merging
 into a pair) is added and the NLP solved again (at most five rounds).  A stable start is found first when the seed's own
-equilibrium violates the margin (a coarse grid over the design box, :meth:`stable_start`).
+equilibrium violates the margin (a start grid over the design box, :meth:`stable_start`).
+
+Eigenvalue collisions
+---------------------
+A carried real mode's eigenpair exists only while its eigenvalue is real: where two real
+eigenvalues collide and become a complex pair (a double eigenvalue), its equations are singular
+and their solution ceases to exist beyond, so IPOPT can stop there with no constraint active, at
+a stationary point of the formulation rather than of the design.  On the reference seed with
+nut.com = [0.002, 0.023], varying nut.position[1] at 101 panels, the optimum of 0.4.1 (0.8036098
+m/s at 23.542 mm, max Re -0.237 1/s) was such a point: the real modes at -15.717 1/s had just
+collided, and the descent speed still fell beyond it, to 0.80330 m/s near 23.60 mm.  So after
+each round the carried eigenvalues are checked for a collision (:meth:`DesignProblem.collisions`)
+and, if one is found, the round is solved again from its end point carrying only that point's
+complex pairs (the lightly damped modes; a real mode's block, started at -5.73 1/s, was seen to
+slide onto the double eigenvalue and stop there again); the check after each round adds back any
+mode that then violates the margin, and an end point that still sits at a collision is a
+failure.  On that case the re-solve ends at 0.8032946 m/s (23.607 mm, max Re -0.210 1/s), an
+interior minimum of the descent along the branch.  :meth:`DesignProblem.limit` says what limits the optimum
+(``DesignResult.limited_by``): an active constraint or bound, a fold of the equilibrium branch, a
+collision, or none (an interior optimum, stationary along the branch).
 
 A shifted-Lyapunov form (P = L L^T positive definite, (A + m I)^T P + P (A + m I) = -I) was tried
 first: it is the textbook smooth condition, but with the seed's lightly damped, fast oscillatory
@@ -141,6 +160,17 @@ DEFAULT_CLASS = "autorotation"
 WORSE_RTOL = 1e-7
 #: residual (max-norm, scaled) above which an end point is not an equilibrium
 RESIDUAL_TOL = 1e-9
+#: two eigenvalues closer than this (relative to their size, at least 1 1/s) have collided.  At
+#: a collision (a double eigenvalue, where two real eigenvalues become a complex pair) the pair
+#: splits as the square root of the distance from it, so an end point within IPOPT's tolerance
+#: (1e-10) of one leaves a split of order sqrt(1e-10) = 1e-5; away from collisions the closest
+#: eigenvalues of the reference seed's 8 states are 1 1/s apart or more (the pairs near -0.2 and
+#: -0.8 1/s at 100-110 rad/s, the real modes at -5 to -75 1/s)
+COLLISION_RTOL = 1e-4
+#: an end point whose equilibrium Jacobian has smallest / largest singular value below this is at
+#: a fold of the branch (the root ceases to exist beyond it): there the smallest singular value
+#: falls as the square root of the distance, so IPOPT's 1e-10 puts it below sqrt(1e-10)
+FOLD_SV_RATIO = 1e-5
 
 
 def classify_point(eq) -> str:
@@ -182,6 +212,13 @@ class DesignResult:
     #: the starts optimised from (the optimum is the best of their local optima, module doc):
     #: ``starts``, ``start_names``, ``grid_windows_found``/``_used``, ``end_points_passing_checks``
     multistart: dict = field(default_factory=dict)
+    #: what limits this optimum (an active constraint or bound, a fold of the equilibrium
+    #: branch, a collision of the NLP's eigenvalues, or none: a stationary interior optimum),
+    #: one sentence, and the numbers behind it (:meth:`DesignProblem.limit`)
+    limited_by: str = ""
+    limit: dict = field(default_factory=dict)
+    #: the eigenvalues (1/s) of the modes the NLP carried, at this end point
+    carried_eigenvalues: list = field(default_factory=list, repr=False)
 
     @property
     def classification(self) -> str:
@@ -226,7 +263,10 @@ class DesignProblem:
 
     def __init__(self, prob: EquilibriumProblem, vary, *, objective="descent_speed",
                  bounds=None, constraints=(), custom_objective=None, wind=1.0, height=10.0,
-                 hessian="limited-memory", modes=None, require_class=None):
+                 hessian="limited-memory", modes=None, require_class=None, build_solver=True):
+        """``build_solver=False`` defers building IPOPT's problem (its derivatives: most of the
+        build time) to the first :meth:`solve`; :func:`optimise`'s mode-free problem, used only
+        for the start grid and eigenvalues, is never solved and so never builds it."""
         self.prob = prob
         self.require_class = require_class
         model = prob.model
@@ -370,6 +410,7 @@ class DesignProblem:
                         + [f"w[{k}] (strip {k + 1})" for k in range(prob.n)]
                         + [f"eigenpair unknown {k}" for k in range(x.numel() - nd - 6 - prob.n)])
         self._f = ca.Function("f", [d, u], [f])
+        self._grad_f = None  # built by limit() on first use
         self.lbx, self.ubx = np.concatenate(lbx), np.concatenate(ubx)
         self.lbg, self.ubg = np.array(lbg, float), np.array(ubg, float)
         self.nd, self.nu = nd, 6 + prob.n
@@ -378,10 +419,19 @@ class DesignProblem:
                 "error_on_fail": False}
         if hessian == "limited-memory":
             opts["ipopt.hessian_approximation"] = "limited-memory"
-        self.solver = ca.nlpsol("design", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
+        self._nlp, self._opts, self._solver = {"x": x, "f": f, "g": ca.vertcat(*g)}, opts, None
+        if build_solver:
+            self._solver = ca.nlpsol("design", "ipopt", self._nlp, opts)
         self._qf = ca.Function("q", [d, u], [ca.vertcat(*[q[k] for k in q])])
         self._qnames = list(q)
         self._pf = ca.Function("p", [d], [p])
+
+    @property
+    def solver(self):
+        """IPOPT on the design NLP (built here on first use with ``build_solver=False``)."""
+        if self._solver is None:
+            self._solver = ca.nlpsol("design", "ipopt", self._nlp, self._opts)
+        return self._solver
 
     def _row_names(self, g) -> list:
         """A name for every row of the constraint vector (for the NaN messages)."""
@@ -461,6 +511,71 @@ class DesignProblem:
         q = q / q[j]
         return np.concatenate([q.real, q.imag, [lam[k].real, lam[k].imag]])
 
+    def collisions(self, r) -> list:
+        """The eigenvalues (1/s) that the NLP carried at end point ``r`` and that have collided
+        with another eigenvalue there (:data:`COLLISION_RTOL`).  At such a double eigenvalue the
+        carried eigenpair's equations are singular: a real mode's eigenpair ceases to exist
+        beyond it (the two real eigenvalues become a complex pair), so IPOPT can stop there,
+        at a stationary point of the formulation rather than of the design, with no constraint
+        active (module doc, "Eigenvalue collisions")."""
+        if r.equilibrium is None or not r.carried_eigenvalues:
+            return []
+        lam = np.asarray(r.equilibrium.stability.eigenvalues)
+        out = []
+        for mu in r.carried_eigenvalues:
+            near = np.abs(lam - mu) <= COLLISION_RTOL * max(1.0, abs(mu))
+            if np.count_nonzero(near) >= 2:
+                out.append(mu)
+        return out
+
+    def limit(self, r) -> tuple[str, dict]:
+        """What limits end point ``r``: (one sentence, the numbers).  An active constraint or
+        bound (``r.active``); else a collision of carried eigenvalues (:meth:`collisions`);
+        else a fold of the equilibrium branch (the equilibrium Jacobian dF/du singular,
+        :data:`FOLD_SV_RATIO`); else none: an interior optimum, where the objective's derivative
+        along the equilibrium branch, df/dd = f_d - f_u (dF/du)^-1 dF/dd (the implicit-function
+        theorem; dF/dd by central differences), is zero to IPOPT's tolerance."""
+        prob = self.prob
+        d = np.clip((r.p[self.idx] - self.lo) / self.scale, 0.0, 1.0)
+        u = r.unknowns
+        J = prob.jacobian(u, r.p)
+        sv = np.linalg.svd(J, compute_uv=False)
+        info = {"equilibrium_jacobian_singular_values": [float(sv[-1]), float(sv[0])],
+                "active": list(r.active)}
+        col = self.collisions(r)
+        if col:
+            info["colliding_eigenvalues_1_s"] = [[c.real, c.imag] for c in col]
+        if self._grad_f is None:
+            self._grad_f = ca.Function("grad_f", [self._d, self._u],
+                                       [ca.gradient(self._f(self._d, self._u), self._d),
+                                        ca.gradient(self._f(self._d, self._u), self._u)])
+        fd, fu = (np.array(v).ravel() for v in self._grad_f(d, u))
+        h = 1e-6
+        Fd = np.column_stack([(prob.residual(u, self.p_of_d(d + h * e))
+                               - prob.residual(u, self.p_of_d(d - h * e))) / (2 * h)
+                              for e in np.eye(self.nd)])
+        grad = fd - Fd.T @ np.linalg.solve(J.T, fu)
+        info["objective_derivative_along_branch"] = [float(g) for g in grad]
+        if r.active:
+            text = "the active constraint(s): " + "; ".join(r.active)
+        elif col:
+            text = (f"a collision of eigenvalues ({', '.join(f'{c.real:.4g} 1/s' for c in col)}"
+                    f": two real eigenvalues becoming a complex pair), where the NLP's eigenpair "
+                    f"equations are singular -- not a limit of the design: the objective still "
+                    f"changes along the branch there (df/dd = "
+                    f"{', '.join(f'{g:.3g}' for g in grad)} per unit of the scaled box)")
+        elif sv[-1] <= FOLD_SV_RATIO * sv[0]:
+            text = (f"a fold of the equilibrium branch: the root ceases to exist beyond this "
+                    f"design (the equilibrium Jacobian's smallest singular value "
+                    f"{sv[-1]:.2g}, largest {sv[0]:.3g})")
+        else:
+            text = (f"no constraint: an interior optimum, where the objective is stationary "
+                    f"along the equilibrium branch (df/dd = {', '.join(f'{g:.2g}' for g in grad)}"
+                    f" per unit of the scaled box; the branch is regular there, no fold: the "
+                    f"equilibrium Jacobian's smallest singular value {sv[-1]:.2g}, largest "
+                    f"{sv[0]:.3g})")
+        return text, info
+
     def p_of_d(self, d) -> np.ndarray:
         return np.array(self._pf(d)).ravel()
 
@@ -484,9 +599,9 @@ class DesignProblem:
         nd = self.nd
         n1 = (int(n_per_dim) if n_per_dim is not None
               else max(2, int(round(max_points ** (1.0 / nd)))))
-        axes = [np.linspace(0.02, 0.98, n1)] * nd
         idx = np.array(np.meshgrid(*[np.arange(n1)] * nd, indexing="ij")).reshape(nd, -1).T
-        grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(nd, -1).T
+        grid = np.linspace(0.02, 0.98, n1)[idx]  # the cells' scaled designs, in index order
+        self.start_grid_cells = len(grid)
         d0 = np.clip((self.p0[self.idx] - self.lo) / self.scale, 0, 1)
         valid = {}  # grid index tuple -> (merit, d, u)
         # cells nearest the seed first, each root carried from the nearest point already reached
@@ -602,6 +717,9 @@ class DesignProblem:
                     if name not in active:
                         active.append(name)
             k += size
+        o = self.nd + self.nu
+        r.carried_eigenvalues = [complex(x[o + 18 * k + 16], x[o + 18 * k + 17]) * RATE_SCALE
+                                 for k in range(len(self.modes))]
         ok = bool(st.get("success", False)) and rn <= RESIDUAL_TOL
         if self.margin is not None:
             ok = ok and r.equilibrium.stability.max_real <= -self.margin + 1e-6
@@ -694,8 +812,7 @@ def optimise(prob: EquilibriumProblem, u0, vary, *, grid_start=True,
     kw.update(constraints=constraints, require_class=require_class)
     log = []
     with capture_solver_output() as captured:
-        r = _optimise_checked(prob, u0, vary, grid_start, kw, log)
-    D = DesignProblem(prob, vary, **kw) if captured else None
+        r, D = _optimise_checked(prob, u0, vary, grid_start, kw, log)
     r.requirements = requirements
     r.solver_messages = list(captured)
     r.numerical_message = (summarise_solver_messages(captured, D, r.status) if captured
@@ -703,8 +820,11 @@ def optimise(prob: EquilibriumProblem, u0, vary, *, grid_start=True,
     return r, log
 
 
-def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
-    D = DesignProblem(prob, vary, **kw)
+def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> tuple[DesignResult, DesignProblem]:
+    # the mode-free problem: with a stability requirement only its start grid, eigenvalues and
+    # end-point checks are used (each start's NLP carries its own modes), so IPOPT's problem is
+    # built only if it is solved (no stability requirement)
+    D = DesignProblem(prob, vary, build_solver=False, **kw)
     d_seed = np.clip((D.p0[D.idx] - D.lo) / D.scale, 0, 1)
     seed_pt = D.point(d_seed, u0, status="start: the seed's own root")
     starts = []
@@ -717,14 +837,15 @@ def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
     if (D.margin is not None and grid_start) or not starts:
         D.stable_start(u0, windows=windows)
         for k, (_, dw, uw) in enumerate(windows[:MAX_START_WINDOWS]):
-            gpt = D.point(dw, uw, status="start: best valid cell of the coarse grid" if k == 0
-                          else f"start: best valid cell of window {k + 1} of the coarse grid")
+            grid_name = f"the {D.start_grid_cells}-cell start grid"
+            gpt = D.point(dw, uw, status=f"start: best valid cell of {grid_name}" if k == 0
+                          else f"start: best valid cell of window {k + 1} of {grid_name}")
             starts.append(("grid" if k == 0 else f"grid window {k + 1}", gpt, dw))
             log.append({"round": "stable start", "window": k + 1, "windows": len(windows),
                         "design_scaled": np.asarray(dw).tolist(), "objective": gpt.objective})
     if not starts:
         raise RuntimeError("no valid start: the seed's own root is not one ("
-                           + "; ".join(why_not) + ") and no cell of a coarse grid over the "
+                           + "; ".join(why_not) + ") and no cell of the start grid over the "
                            "design box meets the requirements")
     results = []
     for name, start, d0 in starts:
@@ -752,11 +873,13 @@ def _optimise_checked(prob, u0, vary, grid_start, kw, log) -> DesignResult:
         # report the end point reached from the best start
         best = next(r for r in results if r.start is best_start)
     best.best_known = best if best.success else best_start
+    if best.equilibrium is not None and np.all(np.isfinite(best.unknowns)):
+        best.limited_by, best.limit = D.limit(best)
     best.multistart = {"starts": len(starts), "start_names": [n for n, _, _ in starts],
                        "grid_windows_found": len(windows),
                        "grid_windows_used": min(len(windows), MAX_START_WINDOWS),
                        "end_points_passing_checks": len(good)}
-    return best
+    return best, D
 
 
 def _objective_text(D, r) -> str:
@@ -819,6 +942,12 @@ def end_point_failures(D: DesignProblem, r: DesignResult, start: DesignResult) -
     if not r.merit <= start.merit + WORSE_RTOL * max(1.0, abs(start.merit)):
         out.append(f"the end point is worse than its start ({_objective_text(D, r)} against "
                    f"{_objective_text(D, start)})")
+    col = D.collisions(r)
+    if col:
+        out.append(f"the end point sits at a collision of the eigenvalues the NLP carried ("
+                   + ", ".join(f"{c.real:.5g} 1/s" for c in col) + "), where its eigenpair "
+                   f"equations are singular: a stationary point of the formulation, not an "
+                   f"optimum of the design")
     return out
 
 
@@ -920,6 +1049,24 @@ def _optimise_from(prob, vary, d0, u0, log, start_name, kw, D0=None) -> DesignRe
         lam = r.equilibrium.stability.eigenvalues
         log.append({"start": start_name, "round": rnd, "modes": len(modes), "status": r.status,
                     "objective": r.objective, "max_real_1_s": float(np.max(lam.real))})
+        col = D.collisions(r) if _ipopt_succeeded(r.status) else []
+        if col and rnd < 5:
+            # IPOPT stopped where carried eigenvalues collide (module doc, "Eigenvalue
+            # collisions"): solve again from here carrying only this point's complex pairs away
+            # from the collision (a real mode's block can slide onto the double eigenvalue: one
+            # started at -5.73 1/s ended on the collision at -15.717 1/s); the check after each
+            # round adds back any mode that then violates the margin
+            d0 = np.clip((np.array([r.p[k] for k in D.idx]) - D.lo) / D.scale, 0, 1)
+            u0 = r.unknowns
+            modes = [m_ for m_ in D.eigen_modes(u0, d0, MODE_WINDOW)
+                     if abs(m_[1].imag) * RATE_SCALE > COLLISION_RTOL * abs(m_[1]) * RATE_SCALE
+                     and min(abs(m_[1] * RATE_SCALE - c) for c in col)
+                     > COLLISION_RTOL * max(1.0, abs(m_[1] * RATE_SCALE))]
+            log.append({"start": start_name, "round": rnd, "note": "IPOPT stopped at a collision "
+                        "of carried eigenvalues (" + ", ".join(f"{c.real:.5g} 1/s" for c in col)
+                        + "); solved again from there carrying its complex pairs only",
+                        "modes_next": len(modes)})
+            continue
         if np.max(lam.real) <= -D.margin + 1e-6:
             break
         if not _ipopt_succeeded(r.status):

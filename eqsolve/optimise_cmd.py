@@ -71,7 +71,7 @@ def run_optimise_args(args) -> int:
         print(f"samara: the seed has no {DEFAULT_CLASS} root to start from (roots: {found}); "
               f"optimise searches over {DEFAULT_CLASS}s and needs one to start", file=sys.stderr)
         return 1
-    steps(f"optimising {', '.join(args.vary)} (a coarse start grid, then IPOPT)")
+    steps(f"optimising {', '.join(args.vary)} (a start grid, then IPOPT)")
     try:
         r, log = optimise(prob, roots[0].unknowns, args.vary, objective=objective,
                           bounds=parse_bounds(args.bounds), constraints=args.constraint,
@@ -105,11 +105,15 @@ def run_optimise_args(args) -> int:
         "equilibrium": best.equilibrium.to_json(),
         "best_known_is": "the optimum" if r.success else (
             "the seed's own root" if best.status.startswith("start: the seed")
-            else "the best valid cell of the coarse start grid"),
+            else "the best valid cell of the start grid"),
         "optimum_is": starts_text if r.success else None, "multistart": ms,
         "failure_reasons": r.reasons,
         "rejected_end_point": None if r.success else r.summary_json(),
         "active_constraints": r.active if r.success else [],
+        # what limits the optimum (an active constraint, a fold, a collision of eigenvalues, or
+        # none: an interior optimum), with the numbers behind it (DesignProblem.limit)
+        "limited_by": r.limited_by if r.success else None,
+        "limit": r.limit if r.success else None,
         "iterations": r.iterations, "wall_time_s": r.wall_time_s, "rounds": log,
         "start": {"descent_speed_m_s": roots[0].descent_speed_m_s,
                   "stable": roots[0].stable,
@@ -147,6 +151,7 @@ def run_optimise_args(args) -> int:
         if objective == "drift":
             print(f"  drift {r.objective:.4g} m in a {args.wind:g} m/s wind from {args.height:g} m")
         print(f"  active: {', '.join(r.active) or 'none'}")
+        print(f"  limited by {r.limited_by}")
         print(f"  this optimum is {starts_text}")
         if "measured_rate_1_s" in chk:
             print(f"  time-domain check: predicted rate {chk['predicted_rate_1_s']:+.4f} 1/s, "

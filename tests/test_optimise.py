@@ -235,7 +235,35 @@ def test_stability_margin_upper_bound_is_refused(reference21):
 
 
 # -- the optimiser's start grid missed a stable window (bench_optimise.py, perf3) ----------------
-def test_optimum_no_worse_than_a_dense_brute_force_grid():
+def _nut_case(panels):
+    """The benchmark's case: the reference seed with nut.com = [0.002, 0.023], its autorotation,
+    and the optimum over nut.position[1] with the default requirements."""
+    from dynamics.seed import apply_overrides, load_seed
+
+    base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
+    prob = EquilibriumProblem(SamaraModel(dataclasses.replace(base, panels=panels), "default"))
+    eq = next(e for e in prob.solve().equilibria if e.classification == "autorotation")
+    r, log = optimise(prob, eq.unknowns, ["nut.position[1]"])
+    D = DesignProblem(prob, ["nut.position[1]"],
+                      constraints=[("stability_margin", ">=", DEFAULT_MARGIN)],
+                      require_class="autorotation", build_solver=False)
+    return prob, eq, r, log, D
+
+
+@pytest.fixture(scope="module")
+def nut_case21():
+    return _nut_case(21)
+
+
+def _descent_along_branch(prob, D, u, d_from, d):
+    from eqsolve.boundary import march_root
+
+    u2 = march_root(prob, lambda x: D.p_of_d(np.array([x])), u, [d_from], [d])
+    assert u2 is not None
+    return prob.describe(u2, D.p_of_d(np.array([d]))).descent_speed_m_s
+
+
+def test_optimum_no_worse_than_a_dense_brute_force_grid(nut_case21):
     """Two formulations of "the slowest stable autorotation over nut.position[1]" on the
     reference seed with nut.com = [0.002, 0.023] (the benchmark's case): the optimiser (NLP from
     its starts) and a dense brute-force grid over the same box, each cell's root carried from the
@@ -244,21 +272,14 @@ def test_optimum_no_worse_than_a_dense_brute_force_grid():
     feasible set, so it can be no worse than the grid's best cell.  The optimiser used to stop at
     1.241 m/s (nut y1 = 16.3 mm) while the grid finds 0.82 m/s at y1 ~ 23 mm, in a second stable
     window of the branch (0.05 of the box wide) that its 5-cell start grid missed."""
-    from dynamics.seed import apply_overrides, load_seed
     from eqsolve.boundary import march_root
     from eqsolve.classification import STEEP_CONING_DEG
     from eqsolve.equilibrium import classify
     from eqsolve.stability import linear_stability
 
-    base = apply_overrides(load_seed("mahogany_reference"), ["nut.com=[0.002,0.023]"])
-    prob = EquilibriumProblem(SamaraModel(dataclasses.replace(base, panels=21), "default"))
-    eq = next(e for e in prob.solve().equilibria if e.classification == "autorotation")
-    r, log = optimise(prob, eq.unknowns, ["nut.position[1]"])
+    prob, eq, r, log, D = nut_case21
     assert r.success, (r.reasons, log)
     # the brute force: 65 cells (spacing 1/64 of the box, not the optimiser's start grid)
-    D = DesignProblem(prob, ["nut.position[1]"],
-                      constraints=[("stability_margin", ">=", DEFAULT_MARGIN)],
-                      require_class="autorotation")
     d_prev = float(np.clip((D.p0[D.idx][0] - D.lo[0]) / D.scale[0], 0, 1))
     u, best = eq.unknowns, np.inf
     for d in np.linspace(0.0, 1.0, 65):
@@ -274,3 +295,71 @@ def test_optimum_no_worse_than_a_dense_brute_force_grid():
     assert np.isfinite(best)
     assert r.equilibrium.descent_speed_m_s <= best * (1 + 1e-9), (r.design, best, log)
     assert r.multistart["starts"] >= 2 and r.multistart["grid_windows_found"] >= 1
+
+
+def test_what_limits_the_optimum_and_its_derivative_along_the_branch(nut_case21):
+    """At 21 panels the optimum over nut.position[1] has no active constraint: it is an interior
+    minimum, and the result says so.  ``DesignProblem.limit``'s derivative of the objective
+    along the equilibrium branch (implicit-function theorem) is checked against central
+    differences of the descent speed along the branch (roots carried by warm Newton) at a point
+    beside the optimum, and is zero to IPOPT's tolerance at the optimum itself, where the
+    branch's descent speed is no lower on either side."""
+    prob, eq, r, log, D = nut_case21
+    assert r.success, (r.reasons, log)
+    assert not r.active and r.limited_by.startswith("no constraint: an interior optimum")
+    d_opt = float((r.p[D.idx][0] - D.lo[0]) / D.scale[0])
+    (g_opt,) = r.limit["objective_derivative_along_branch"]
+    h = 1e-4
+    f0 = r.equilibrium.descent_speed_m_s
+    fp = _descent_along_branch(prob, D, r.unknowns, d_opt, d_opt + h)
+    fm = _descent_along_branch(prob, D, r.unknowns, d_opt, d_opt - h)
+    assert min(fp, fm) >= f0 - 1e-12
+    # stationary: |df/dd| far below the slope the branch has one step h away, ~2 (f(h) - f0) / h
+    assert abs(g_opt) < 1e-3 * 2 * (max(fp, fm) - f0) / h
+    # beside the optimum: the implicit-function derivative against finite differences
+    d1 = d_opt + 0.005
+    from eqsolve.boundary import march_root
+
+    u1 = march_root(prob, lambda x: D.p_of_d(np.array([x])), r.unknowns, [d_opt], [d1])
+    (g1,) = D.limit(D.point([d1], u1))[1]["objective_derivative_along_branch"]
+    fd = (_descent_along_branch(prob, D, u1, d1, d1 + h)
+          - _descent_along_branch(prob, D, u1, d1, d1 - h)) / (2 * h)
+    assert g1 == pytest.approx(fd, rel=1e-4), (g1, fd)
+
+
+def test_a_collision_of_carried_eigenvalues_is_found(nut_case21):
+    """``DesignProblem.collisions``: a carried eigenvalue with a second eigenvalue within
+    COLLISION_RTOL of it (a double eigenvalue, two real modes becoming a complex pair) is at a
+    collision; a carried eigenvalue far from all others is not."""
+    from types import SimpleNamespace
+
+    from eqsolve.optimise import COLLISION_RTOL
+
+    D = nut_case21[4]
+    lam = np.array([-0.24 + 110.3j, -0.24 - 110.3j, -5.73, -15.717 + 1e-6j, -15.717 - 1e-6j,
+                    -72.9])
+    r = SimpleNamespace(equilibrium=SimpleNamespace(stability=SimpleNamespace(eigenvalues=lam)),
+                        carried_eigenvalues=[-0.24 + 110.3j, -15.717 + 0j, -72.9 + 0j])
+    assert D.collisions(r) == [-15.717 + 0j]
+    lam2 = lam.copy()
+    lam2[4] = -15.717 * (1 + 10 * COLLISION_RTOL)
+    r.equilibrium.stability.eigenvalues = lam2
+    assert D.collisions(r) == []
+
+
+@pytest.mark.slow
+def test_optimum_without_active_constraint_is_stationary_at_101_panels():
+    """The benchmark's case at 101 panels: 0.4.1's optimiser stopped at 0.80361 m/s where two
+    carried real eigenvalues (-15.7 1/s) collided, with no constraint active, although the
+    descent speed still fell along the (stable) branch beyond it.  An optimum with no active
+    constraint must be stationary along the branch: no lower descent on either side."""
+    prob, eq, r, log, D = _nut_case(101)
+    assert r.success, (r.reasons, log)
+    assert not D.collisions(r)
+    if r.active:
+        return
+    d_opt = float((r.p[D.idx][0] - D.lo[0]) / D.scale[0])
+    f0 = r.equilibrium.descent_speed_m_s
+    for step in (1e-3, -1e-3):
+        assert _descent_along_branch(prob, D, r.unknowns, d_opt, d_opt + step) >= f0 - 1e-12, (
+            step, r.design, log)

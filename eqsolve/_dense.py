@@ -47,45 +47,29 @@ class NumpyFunction:
     """``f`` called with NumPy (or float) inputs, returning dense NumPy outputs: those numbered in
     ``vectors`` as 1-D arrays (default: every output with one column), the others as 2-D
     arrays (fresh arrays each call, so callers may keep them).
-    Inputs must be dense in ``f``'s signature; otherwise (or without ``Function.buffer``) the
-    ordinary call and :func:`dense` are used."""
+
+    The evaluation is :class:`dynamics.model.NumpyCall` (CasADi's buffers, no DM objects), the
+    one buffer evaluator of the package; this class only shapes its outputs.  A Function with a
+    sparse input falls back to the ordinary call and :func:`dense`.  Not re-entrant (one per
+    caller), as ``NumpyCall``."""
 
     def __init__(self, f, vectors=None):
+        from dynamics.model import NumpyCall
+
         self.f = f
-        self._buf = None
-        if all(f.sparsity_in(i).is_dense() for i in range(f.n_in())) and hasattr(f, "buffer"):
-            self._buf, self._eval = f.buffer()
-            self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
-            self._res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
-            for i, a in enumerate(self._args):
-                self._buf.set_arg(i, memoryview(a))
-            for i, r in enumerate(self._res):
-                self._buf.set_res(i, memoryview(r))
-        self._out = []
-        for i in range(f.n_out()):
-            sp = f.sparsity_out(i)
-            vec = sp.size2() == 1 if vectors is None else i in vectors
-            trip = None if sp.is_dense() else _triplets(sp)
-            self._out.append((sp.size1(), sp.size2(), vec, trip))
+        try:
+            self._call = NumpyCall(f)
+        except ValueError:  # a sparse input: NumpyCall refuses it
+            self._call = None
+        self._out = [(f.size1_out(i), f.size2_out(i),
+                      f.size2_out(i) == 1 if vectors is None else i in vectors)
+                     for i in range(f.n_out())]
 
     def __call__(self, *args):
-        if self._buf is None:
+        if self._call is None:
             outs = self.f(*args)
-            outs = outs if isinstance(outs, (list, tuple)) else [outs]
-            return tuple(d.ravel() if vec else d
-                         for d, (_, _, vec, _) in zip(map(dense, outs), self._out))
-        for a, x in zip(self._args, args):
-            a[:] = np.ravel(x)
-        self._eval()
-        out = []
-        for r, (n1, n2, vec, trip) in zip(self._res, self._out):
-            if trip is None:
-                d = r.copy() if vec else r.reshape(n2, n1).T.copy()  # column-major
-            else:
-                d = np.zeros(n1) if vec else np.zeros((n1, n2))
-                if vec:
-                    d[trip[0]] = r
-                else:
-                    d[trip[0], trip[1]] = r
-            out.append(d)
-        return tuple(out)
+            outs = [dense(o) for o in (outs if isinstance(outs, (list, tuple)) else [outs])]
+        else:
+            outs = self._call(*args)
+        return tuple(np.ravel(o, order="F") if vec else np.reshape(o, (n1, n2), order="F")
+                     for o, (n1, n2, vec) in zip(outs, self._out))

@@ -117,7 +117,6 @@ from dynamics.momentum_theory import summary as mt_summary
 from dynamics.parameters import ParamView
 from dynamics.quantities import com_m, tip_point_b, tip_speed_m_s
 
-from ._dense import dense, vector
 from ._threads import single_threaded
 from .classification import RANK, Classification, SeedClass, classify_state
 
@@ -368,9 +367,11 @@ class EquilibriumProblem:
     def _jac_g(self, f):
         self._jac_g_fn = f
 
-    def _compact_residual_functions(self):
+    def _compact_residual_functions(self, model: SamaraModel | None = None):
         """The scaled residual (u, p, s) -> r and its Jacobian d r / d u as MX Functions over the
         model's compact graph (:meth:`SamaraModel.compact_functions`), or None without one.
+        ``model`` (default this problem's) may be another panel count of the same seed, with this
+        problem's scales (the attitude map's coarse model); the scales do not depend on it.
 
         The parameter input is ``pg`` (:meth:`SamaraModel.extended_params`): the parameters
         and the parameter-only geometry, computed once per parameter value.
@@ -380,10 +381,11 @@ class EquilibriumProblem:
         quaternion), and the Jacobian is the DAE's compact one times d(x, z)/du.  The
         equilibrium is taken in the air frame (``core(v, v, ...)``), so the wind parameters are
         set to zero inside."""
-        c = self.model.compact_functions()
+        mdl = self.model if model is None else model
+        c = mdl.compact_functions()
         if c is None:
             return None
-        n, mdl = self.n, self.model
+        n = mdl.n
         u_s = ca.SX.sym("u", N_ATTITUDE_UNKNOWNS + n)
         v, Om, _, _, _, nup = unpack_unknowns(u_s, self.V_s, self.Om_s, self.W_s)
         # R n_up = e_z for R of q = (1 + n_z, n x e_z) (not unit; quat_to_rotation normalises)
@@ -813,16 +815,12 @@ class EquilibriumProblem:
         if not coarse or self._map_model is self.model:
             return self.model, self._r, self._jac_u
         if not hasattr(self, "_coarse_compiled"):
-            from types import SimpleNamespace
-
             from dynamics.model import compile_function
 
             mdl = self._map_model
             # the same scaled residual on the coarse model: the scales are the seed's (the
             # panel count does not enter them)
-            shim = SimpleNamespace(model=mdl, n=mdl.n, V_s=self.V_s, Om_s=self.Om_s,
-                                   W_s=self.W_s, a_s=self.a_s, al_s=self.al_s)
-            c = EquilibriumProblem._compact_residual_functions(shim)
+            c = self._compact_residual_functions(mdl)
             self._coarse_compiled = (None if c is None else
                                      (mdl, compile_function(c[0]), compile_function(c[1])))
         return self._coarse_compiled

@@ -4,6 +4,7 @@ Sub-commands::
 
     samara describe [SEED] [--set FIELD=VALUE ...] [--json]
     samara solve    [SEED] [--json] [--set FIELD=VALUE ...] [--physics NAME] [--thorough]
+                    [--code auto|compiled|uncompiled]
     samara simulate [SEED] --duration T [--height H] [--wind U] [--release ...] --out DIR
     samara verify   [SEED] [--out DIR] [--duration T]
     samara continue [SEED] --param NAME --from A --to B --out DIR
@@ -150,6 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--thorough", action="store_true",
                     help="exhaustive root search: 1568 more starts over descent x spin x coning "
                          "x pitch, deflated (5-7 times slower at 21 panels, more at 101)")
+    sp.add_argument("--code", choices=("auto", "compiled", "uncompiled"), default="auto",
+                    help="auto (default): generated C above 25 panels, compiled once per model "
+                         "structure into $SAMARA_CACHE (the first run pays the compile); "
+                         "compiled / uncompiled: force either (the same roots to rounding)")
     sp.set_defaults(func=cmd_solve)
 
     sp = sub.add_parser("boundary", help="fold and Hopf curves in two parameters: the "

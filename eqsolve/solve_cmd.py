@@ -13,6 +13,7 @@ from dynamics.quantities import flat_disc_radius_m
 
 from .equilibrium import MAP_PANELS, EquilibriumProblem, SolveResult
 from ._cli_base import inputs_of
+from .errors import InvalidInput
 from ._progress import Steps
 from .versions import versions
 
@@ -192,8 +193,13 @@ def run_solve(seed, args) -> int:
     # progress lines only where the solve is long: the sensitivities or the thorough search
     steps = Steps("solve", quiet=getattr(args, "quiet", False)
                   or not (sens or getattr(args, "thorough", False)))
+    code = getattr(args, "code", "auto")
+    if code == "compiled" and sens:
+        raise InvalidInput("--code compiled cannot be combined with --sensitivities (they "
+                           "differentiate the uncompiled residual): use --code auto or uncompiled")
     rep, res = solve_report(seed, args.physics, sens, getattr(args, "thorough", False),
-                            progress=steps)
+                            progress=steps,
+                            compile={"auto": None, "compiled": True, "uncompiled": False}[code])
     rep["inputs"] = inputs_of(args)
     if args.json:
         print(json.dumps(rep, indent=2))

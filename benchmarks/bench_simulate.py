@@ -10,8 +10,10 @@ reference; and 10 s of flight with the default physics.
     1e-12; their difference is printed).  Each method runs at rtol 1e-4 .. 1e-10 (atol = rtol /
     100); the final-state error is e = max_i |x_i - x_ref,i| / (1 + |x_ref,i|).  The time at equal
     error is interpolated in log-log between the tolerances that bracket the target error.  scipy
-    gets the fastest right-hand side available to it from Python: the CasADi SX Function (and its
-    exact Jacobian for the implicit methods).
+    gets the CasADi SX Function (and its exact Jacobian for the implicit methods) and, with
+    ``--codegen``, also the same two as generated C called through CasADi's buffers ("LSODA C",
+    ...: the fastest right-hand side a user can hand scipy from Python); the best of all the
+    scipy rows is the reference of the ratio.
     With ``--codegen`` also ``simulate(codegen=True)``, which for this physics (alg = z) integrates
     the compiled ODE at z = 0 with CVODES ("CVODES C"; :mod:`eqsolve.simulate`, *Reduced ODE*); the
     ratio is the fastest SUNDIALS route against the best scipy route.
@@ -43,7 +45,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from _timing import busy  # benchmarks/_timing.py (the script's own folder)
-from dynamics.model import SamaraModel
+from dynamics.model import NumpyCall, SamaraModel, compile_function
 from dynamics.seed import load_seed
 from eqsolve.simulate import get_simulator, release_state, simulate
 
@@ -99,6 +101,7 @@ def main(argv=None):
                     help="also time IDAS on the compiled DAE (simulate(codegen=True): generated C "
                          "cached on disk; the first run compiles for minutes at 101 panels)")
     ap.add_argument("--skip-compare", action="store_true")
+    ap.add_argument("--skip-flight", action="store_true")
     ap.add_argument("--busy", action="store_true",
                     help="run one CPU-bound process beside the benchmark (started and ended here)")
     a = ap.parse_args(argv)
@@ -108,7 +111,8 @@ def main(argv=None):
     with busy(a.busy):
         if not a.skip_compare:
             compare(seed, a)
-        flight(seed, a)
+        if not a.skip_flight:
+            flight(seed, a)
     return 0
 
 
@@ -128,9 +132,17 @@ def compare(seed, a):
     def jac(t, x):
         return np.array(J(x, p))
 
-    def scipy_run(method, rtol):
-        kw = {"jac": jac} if method in ("Radau", "BDF", "LSODA") else {}
-        sol = solve_ivp(rhs, (0.0, T), x0, method=method, rtol=rtol, atol=rtol * 1e-2, **kw)
+    fns = {False: (rhs, jac)}
+    if a.codegen:
+        # scipy's best route from Python: the same ODE and Jacobian as generated C, called
+        # through CasADi's buffers (no DM conversion): what a user would hand scipy
+        fc, Jc = NumpyCall(compile_function(f)), NumpyCall(compile_function(J))
+        fns[True] = (lambda t, x: fc(x, p)[0], lambda t, x: Jc(x, p)[0])
+
+    def scipy_run(method, rtol, compiled=False):
+        rhs_, jac_ = fns[compiled]
+        kw = {"jac": jac_} if method in ("Radau", "BDF", "LSODA") else {}
+        sol = solve_ivp(rhs_, (0.0, T), x0, method=method, rtol=rtol, atol=rtol * 1e-2, **kw)
         return sol.y[:, -1] if sol.success else np.full(len(x0), np.nan), sol.nfev
 
     def idas_run(rtol, codegen=False):
@@ -167,15 +179,17 @@ def compare(seed, a):
             cpu.setdefault("CVODES C", []).append((e, CPU["last"]))
             print(f"{'CVODES C':8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}", flush=True)
     for method in a.methods:
-        for rtol in RTOLS:
-            if method in ("Radau", "BDF") and rtol < 1e-8:
-                continue  # minutes per run in pure-Python step control; bracketed above
-            t, (x, nfev) = med(lambda: scipy_run(method, rtol), a.scipy_repeats)
-            e = err_of(x, ref)
-            curves.setdefault(method, []).append((e, t))
-            cpu.setdefault(method, []).append((e, CPU["last"]))
-            print(f"{method:8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}  nfev {nfev}",
-                  flush=True)
+        for compiled in fns:
+            name = method + (" C" if compiled else "")
+            for rtol in RTOLS:
+                if method in ("Radau", "BDF") and rtol < 1e-8:
+                    continue  # minutes per run in pure-Python step control; bracketed above
+                t, (x, nfev) = med(lambda: scipy_run(method, rtol, compiled), a.scipy_repeats)
+                e = err_of(x, ref)
+                curves.setdefault(name, []).append((e, t))
+                cpu.setdefault(name, []).append((e, CPU["last"]))
+                print(f"{name:8s} {rtol:7.0e} {e:9.2e} {t:8.3f} {load():6.2f}  nfev {nfev}",
+                      flush=True)
     for what, cv in (("wall", curves), ("CPU", cpu)):
         equal_error_table(what, cv)
 

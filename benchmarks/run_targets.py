@@ -1,6 +1,6 @@
 """Run every issue-14 benchmark once, one after the other, and print the lines that state a target.
 
-    python benchmarks/run_targets.py [--out DIR] [--only NAME ...] [--quiet-machine]
+    python benchmarks/run_targets.py [--out DIR] [--only NAME ...] [--main DIR] [--quiet-machine]
 
 Each benchmark runs in its own process with one CPU-bound process beside it (``--busy``), as the
 issue's targets are stated, unless ``--quiet-machine`` is given.  The full output of each goes to
@@ -29,13 +29,19 @@ BENCHMARKS = {
     "continuation": ["bench_continuation.py", "--compile", "--skip-boundary"],
     "simulate": ["bench_simulate.py", "--codegen"],
     "optimise": ["bench_optimise.py", "--panels", "101"],
+    "cold": ["bench_cold.py", "--repeat", "3", "--first", "1"],
 }
+#: how each benchmark takes an older unpacked version for an A/B in the same run (``--main DIR``)
+AGAINST = {"continuation": "--against", "cold": "--main"}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--only", nargs="+", choices=sorted(BENCHMARKS), default=None)
+    ap.add_argument("--main", type=Path, default=None,
+                    help="an unpacked older version (git archive REV | tar -x -C DIR): the "
+                         "benchmarks that can A/B against it do, in the same run")
     ap.add_argument("--quiet-machine", action="store_true",
                     help="run without the busy process beside (the issue's targets assume one)")
     args = ap.parse_args(argv)
@@ -48,6 +54,8 @@ def main(argv=None) -> int:
         cmd = [sys.executable, str(HERE / BENCHMARKS[name][0]), *BENCHMARKS[name][1:]]
         if not args.quiet_machine:
             cmd.append("--busy")
+        if args.main is not None and name in AGAINST:
+            cmd += [AGAINST[name], str(args.main)]
         load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=HERE.parent)

@@ -233,7 +233,7 @@ def flight(seed, a):
         t0 = time.perf_counter()
         get_simulator(mdl, 1e-6, 1e-8, 1 / 200, 200, True)
         simulate(mdl, 10.0, release=RELEASE, height=H, codegen=True)
-        print(f"  compile or cache load (gcc -O1)         {time.perf_counter() - t0:8.3f} s")
+        print(f"  compile or cache load (gcc)            {time.perf_counter() - t0:8.3f} s")
         # the A/B: a simulator on the compiled DAE with the exact Jacobian (0.4.1's Newton matrix)
         schur = sim_mod._schur_jacobian
         sim_mod._schur_jacobian = lambda jac: jac

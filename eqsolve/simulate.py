@@ -321,8 +321,9 @@ class Simulator:
     need ~1e-4 s steps), but a step-size collapse of a runaway integration stops after ~1,000
     steps per sample instead of 100,000.
 
-    ``codegen=True`` integrates generated C of the DAE and its Jacobian (gcc, :func:`dynamics.model.compile_function`), compiled
-    once per model and options and cached on disk; the compile (or cache load) time is in
+    ``codegen=True`` integrates generated C of the DAE and its Jacobian (gcc,
+    :func:`dynamics.model.compile_function`), compiled once per model and options and cached on
+    disk; the compile (or cache load) time is in
     ``compile_time_s``.
     """
 

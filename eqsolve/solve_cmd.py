@@ -34,8 +34,8 @@ def solve_report(seed, physics="default", sensitivities=False,
     once per model structure (panel count, physics, tables) and then loaded from the disk
     cache (``$SAMARA_CACHE``): the first run on a new structure pays the compile (tens of
     seconds at 101 panels on a loaded machine), later ones skip the symbolic differentiation
-    and the virtual machine of the uncompiled path (a cold 101-panel ``samara solve`` about
-    1.6x faster).  The roots and eigenvalues are those of the uncompiled path to rounding
+    and the virtual machine of the uncompiled path (a cold 101-panel ``samara solve``
+    2.0-2.4x less CPU, docs/performance.md).  The roots and eigenvalues are those of the uncompiled path to rounding
     (1e-12 relative on the reference seed).  ``None`` (default): compiled above
     ``COMPILE_ABOVE_PANELS`` strips, where the uncompiled multistart takes seconds; below it
     takes about one and a compile would cost more than it saves over many runs; and not

@@ -5,10 +5,10 @@ non-zeros); scattering ``dm.nonzeros()`` into the sparsity's triplets costs 0.05
 are cached per sparsity pattern.
 
 :class:`NumpyFunction` skips the DM objects altogether for a Function called many times with
-dense inputs (a continuation's corrector, the stability blocks at every point): it evaluates
-through CasADi's ``Function.buffer()`` with preallocated input and non-zero output arrays and
-scatters the non-zeros into fresh dense arrays with cached triplets (same evaluation, same
-numbers; issue 14 measured the DM path at ~30 % of a compiled corrector call).
+dense inputs (a continuation's corrector, the stability blocks at every point): it is
+:class:`dynamics.model.NumpyCall` (CasADi's ``Function.buffer()``, preallocated arrays) with its
+outputs shaped as the caller asks (same evaluation, same numbers; issue 14 measured the DM path
+at ~30 % of a compiled corrector call).
 """
 
 from __future__ import annotations

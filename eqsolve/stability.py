@@ -183,19 +183,12 @@ def _evaluator(model, fun, vectors=()):
     return ev[1]
 
 
-def _extended_params(model, p):
-    """:meth:`SamaraModel.extended_params` (the same Function, the same numbers) through a NumPy
-    evaluator: at a new parameter value per point (a branch), the DM conversion cost more than
-    the geometry itself."""
-    return _evaluator(model, model.geometry_function(), vectors=(0,))(p)[0]
-
-
 def _blocks(model, X, w, p):
     """(fX, fz, gX, gz) as dense arrays: compiled on the compact graph when
     :func:`compile_reduced_jacobian` was called for ``model``, else the SX Function."""
     got = _COMPILED_CACHE.get(model)
     if got:
-        return _evaluator(model, got)(X, w, _extended_params(model, p))
+        return _evaluator(model, got)(X, w, model.extended_params(p))
     return _evaluator(model, reduced_jacobian_functions(model))(X, w, p)
 
 

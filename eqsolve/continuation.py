@@ -92,13 +92,18 @@ class Branch:
         return np.array([p.u for p in self.points])
 
 
+def _complex_mask(eigs: np.ndarray) -> np.ndarray:
+    """Which eigenvalues count as complex: |Im| > 1e-6 max(1, max |lambda|)."""
+    scale = max(1.0, float(np.max(np.abs(eigs))))
+    return np.abs(eigs.imag) > 1e-6 * scale
+
+
 def _unstable_counts(eigs):
     """(number of unstable complex eigenvalues, number of unstable real eigenvalues)."""
     if eigs is None or len(eigs) == 0:
         return None
     eigs = np.asarray(eigs)
-    scale = max(1.0, float(np.max(np.abs(eigs))))
-    cpx = np.abs(eigs.imag) > 1e-6 * scale
+    cpx = _complex_mask(eigs)
     return int(np.sum(cpx & (eigs.real > 0))), int(np.sum(~cpx & (eigs.real > 0)))
 
 
@@ -425,11 +430,9 @@ class Continuation:
 
 
 def _upper_complex(eigs):
-    """The eigenvalues with Im > 1e-6 max|lambda| (one of each complex pair), as in
-    :func:`_unstable_counts`."""
+    """The complex eigenvalues (:func:`_complex_mask`) with Im > 0: one of each pair."""
     eigs = np.asarray(eigs)
-    scale = max(1.0, float(np.max(np.abs(eigs))))
-    return eigs[eigs.imag > 1e-6 * scale]
+    return eigs[_complex_mask(eigs) & (eigs.imag > 0)]
 
 
 def _hopf_test_function(e0, e1, h):

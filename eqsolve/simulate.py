@@ -505,7 +505,9 @@ def _reduced_ode(dae, model: SamaraModel):
     """The ODE dx/dt = ode(x, 0, p) for CVODES when alg = z (:func:`_alg_is_identity`): an MX
     call of the compiled DAE ``dae`` at z = 0, whose Jacobian d(ode)/dx CasADi takes from the
     compiled Jacobian in the same library (the d/dp blocks, NaN there, are not asked for: CVODES
-    computes no sensitivities here)."""
+    computes no sensitivities here).  That library's Jacobian is the Schur form of
+    :func:`_schur_jacobian`, fx - fz D^-1 gx, which is d(ode)/dx exactly here only because
+    alg = z makes gx = 0 and D = I."""
     x = ca.MX.sym("x", NX)
     p = ca.MX.sym("p", dae.size1_in(3))
     ode = dae(0.0, x, ca.DM.zeros(model.n), p, ca.DM(0, 1))[0]

@@ -35,8 +35,8 @@ def solve_report(seed, physics="default", sensitivities=False,
     cache (``$SAMARA_CACHE``): the first run on a new structure pays the compile (tens of
     seconds at 101 panels on a loaded machine), later ones skip the symbolic differentiation
     and the virtual machine of the uncompiled path (a cold 101-panel ``samara solve``
-    2.0-2.4x less CPU, docs/performance.md).  The roots and eigenvalues are those of the uncompiled path to rounding
-    (1e-12 relative on the reference seed).  ``None`` (default): compiled above
+    2.0-2.4x less CPU, docs/performance.md).  The roots and eigenvalues are those of the
+    uncompiled path to rounding (1e-12 relative on the reference seed).  ``None`` (default): compiled above
     ``COMPILE_ABOVE_PANELS`` strips, where the uncompiled multistart takes seconds; below it
     takes about one and a compile would cost more than it saves over many runs; and not
     with ``sensitivities`` (they differentiate the SX residual)."""
